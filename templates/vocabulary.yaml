@@ -20,3 +20,13 @@ predicates:
   stored: [geophone, lander]     # the geophone waits at the lander for the rack
   tilted: [geophone, site]       # released, but standing beyond the tilt limit
   blocked: [geophone, site]      # held, its spike stopped short of full depth
+deployment:
+  # The symbolic problem of a network, over r (the rover), l (the lander), s (a receiver's
+  # site) and g (a geophone); the planner builds the initial state and each leg's sub-goal
+  # from these.
+  initial: ["at_base(r, l)", "hand_empty(r)"]
+  site: ["site_free(s)"]
+  in_rack: ["in_rack(g, r)"]
+  stored: ["stored(g, l)"]
+  station_goal: ["deployed(g, s)"]
+  refill_goal: ["at_base(r, l)", "in_rack(g, r)"]

@@ -183,3 +183,97 @@ def test_list_and_show(capsys):
     assert "release_and_check_tilt" in capsys.readouterr().out
     assert main(["templates", "show", "imu_realign"]) == 0
     assert "misalignment_deg <= align_tolerance_deg" in capsys.readouterr().out
+
+
+REPLACEMENT = GOOD.replace("name: careful_insert", "name: careful_insert\nreplaces: insert")
+
+
+def test_a_replacement_takes_the_place_of_a_shipped_template(tmp_path: Path):
+    (tmp_path / "careful_insert.yaml").write_text(REPLACEMENT.replace("]\n", "]\ncost: 2.5\n", 1))
+    registry = load_registry([tmp_path])
+    assert "insert" not in registry.templates
+    assert registry.replaced == {"careful_insert": "insert"}
+    careful = registry.template("careful_insert")
+    assert careful.replaces == "insert" and careful.header.cost == 2.5
+    assert careful.from_user_folder
+    assert not registry.template("place").from_user_folder
+    assert registry.user_templates() == [careful]
+    shipped = load_registry()
+    assert shipped.template("insert").header.cost == 1.0 and shipped.replaced == {}
+    order = [t.name for t in shipped.templates_for(["geophone"])]
+    order[order.index("insert")] = "careful_insert"  # in insert's place
+    assert [t.name for t in registry.templates_for(["geophone"])] == order
+
+
+def test_a_template_of_a_class_in_another_folder_is_loaded(tmp_path: Path):
+    (tmp_path / "classes").mkdir()
+    (tmp_path / "shared").mkdir()
+    (tmp_path / "classes" / "probe.yaml").write_text(
+        "kind: object_class\nclass: geophone_probe\ndescription: a probe\n"
+        "templates: [../shared/probe_insert.yaml]\n"
+    )
+    (tmp_path / "classes" / "vocabulary.yaml").write_text(
+        "kind: vocabulary\ntypes: {geophone_probe: geophone}\n"
+    )
+    (tmp_path / "shared" / "probe_insert.yaml").write_text(
+        GOOD.replace("careful_insert", "probe_insert").replace(
+            "object: geophone", "object: geophone_probe"
+        )
+    )
+    registry = load_registry([tmp_path / "classes"])
+    probe = registry.template("probe_insert")
+    assert probe.header.object_class == "geophone_probe" and probe.from_user_folder
+    assert [t.name for t in registry.templates_for(["geophone_probe"])] == ["probe_insert"]
+
+
+def test_replacing_an_unknown_template_names_the_replaces_field(tmp_path: Path):
+    text = REPLACEMENT.replace("replaces: insert", "replaces: insret")
+    path = tmp_path / "careful_insert.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        load_registry([tmp_path])
+    error = info.value
+    assert (error.file, error.line, error.field) == (str(path), _line(text, "replaces"), "replaces")
+    assert "no template 'insret' to replace (known: " in error.message
+    assert "insert" in error.message
+    assert str(error).startswith(f"{path}:{error.line}: replaces: no template 'insret'")
+    with pytest.raises(InputError, match="replaces: no template 'insret'"):
+        validate_files([path])
+
+
+def test_a_replacement_must_have_the_class_of_the_replaced_template(tmp_path: Path):
+    text = REPLACEMENT.replace("replaces: insert", "replaces: drive_to")
+    path = tmp_path / "careful_insert.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        load_registry([tmp_path])
+    assert (info.value.line, info.value.field) == (_line(text, "object:"), "object")
+    assert "class 'rover' owns" in info.value.message
+
+
+def test_a_template_replaced_twice_or_a_plain_clash_is_an_error(tmp_path: Path):
+    (tmp_path / "a.yaml").write_text(REPLACEMENT)
+    (tmp_path / "b.yaml").write_text(REPLACEMENT.replace("careful_insert", "other_insert"))
+    with pytest.raises(InputError, match="'insert' was already replaced by 'careful_insert'"):
+        load_registry([tmp_path])
+    (tmp_path / "b.yaml").unlink()
+    text = GOOD.replace("name: careful_insert", "name: insert")
+    (tmp_path / "a.yaml").write_text(text)
+    with pytest.raises(InputError) as info:
+        load_registry([tmp_path])
+    assert info.value.field == "name" and info.value.line == _line(text, "name:")
+    assert "template 'insert' is also defined in" in info.value.message
+    (tmp_path / "a.yaml").write_text(REPLACEMENT.replace("name: careful_insert", "name: place"))
+    with pytest.raises(InputError, match="template 'place' is also defined in"):
+        load_registry([tmp_path])
+
+
+def test_a_replacement_may_replace_a_replacement_in_either_file_order(tmp_path: Path):
+    second = REPLACEMENT.replace("careful_insert", "gentle_insert").replace(
+        "replaces: insert", "replaces: careful_insert"
+    )
+    (tmp_path / "a.yaml").write_text(second)  # loaded first, applied second
+    (tmp_path / "b.yaml").write_text(REPLACEMENT)
+    registry = load_registry([tmp_path])
+    assert registry.replaced == {"careful_insert": "insert", "gentle_insert": "careful_insert"}
+    assert [t.name for t in registry.user_templates()] == ["gentle_insert"]

@@ -7,12 +7,12 @@ from typing import Any
 
 from ..execution.network import deploy_network
 from ..experiment.insertion import InsertionSettings, run_insertion
-from ..experiment.truth import Mismatch, plant_truth
 from ..network.layout import distance, load_layout
 from ..planning.planner import plan_network
 from ..soil.models import build_model
 from ..soil.parameters import load_soil
 from ..soil.tabulated import TabulatedForce
+from ..soil.truth import Mismatch, plant_truth
 from ..templates.registry import load_registry
 from .draws import Variation, draw_values
 
@@ -50,7 +50,7 @@ class NetworkTrial:
     @property
     def controller(self) -> str:
         """Return the layout's controller (rows are grouped by it)."""
-        return load_layout(self.layout_path).controller
+        return load_layout(self.layout_path).controller or "templates'"
 
     def run(self) -> dict[str, Any]:
         """Plan and deploy; return how many stations met their checks and the worst errors."""
@@ -86,7 +86,7 @@ class NetworkTrial:
         tilts = [s.tilt_deg for s in stations if s.tilt_deg is not None]
         return {
             "trial": self.trial,
-            "controller": layout.controller,
+            "controller": layout.controller or "templates'",
             "end_effector": layout.end_effector,
             **{key: round(value, 6) for key, value in values.items()},
             "stations_ok": sum(s.ok for s in stations),

@@ -10,11 +10,11 @@ from ..errors import InputError
 from ..experiment import DEFAULT_VELOCITIES_M_S
 from ..experiment.identify import identify
 from ..experiment.suite import SuiteSettings, format_table, run_suite, soil_truth, write_outputs
-from ..experiment.truth import TRUTH_BUILDERS
 from ..plots import TracePanel, plot_depth_tracking, plot_soil_forces
 from ..progress import ProgressBar
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, resolve_soil
+from ..soil.truth import TRUTH_BUILDERS
 
 TRUTH_CHOICES = ("default", *TRUTH_BUILDERS)
 

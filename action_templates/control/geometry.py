@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -56,3 +58,16 @@ def orientation_error(current: Vector, desired: Vector) -> Vector:
     if mutual[3] < 0:
         mutual = -mutual
     return 2.0 * quat_to_matrix(desired) @ mutual[:3]
+
+
+def yaw_quaternion(yaw: float) -> Vector:
+    """Return the quaternion (x, y, z, w) of a rotation about z by ``yaw`` rad."""
+    return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+
+
+def rotation_between(a: Vector, b: Vector) -> Vector:
+    """Return the shortest-arc quaternion that turns unit vector ``a`` onto ``b``."""
+    axis = cross(a, b)
+    w = 1.0 + float(np.dot(a, b))
+    q = np.array([axis[0], axis[1], axis[2], w])
+    return q / np.linalg.norm(q)

@@ -1,111 +1,126 @@
-"""The executor: run a sequence of grounded templates, check each by sensing.
+"""The executor: run planned steps on the robot, check each by sensing, replan on failure.
 
-For every step it asks the process model whether the step is geometrically feasible here,
-executes it, evaluates the template's postconditions on what was measured, and updates the
-symbolic state: the effects always, then ``on_failure`` when a postcondition fails. It
-stops at the first step that is infeasible or fails and returns a structured result of
-every step.
+For every step it checks the symbolic preconditions, asks the process model again whether
+the planned option is still feasible from where the robot now believes it stands, executes
+that option, evaluates the template's postconditions on what was measured (under the run's
+settings: a layout's tolerances), and updates the symbolic state: the effects always, then
+``on_failure`` when a postcondition fails. Each step's typed result is handed to the steps
+after it. Recovery is planning: :meth:`Executor.replan` searches from the reached state with
+the same planner, avoiding the options that a retry must not repeat.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Hashable, Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..errors import ExecutionError
 from ..model.actions import GroundedAction
-from ..model.logic import State
-from ..process.base import ExecutionContext
+from ..model.logic import Fact, State
+from ..planning.steps import PlannedStep, StepPlanner
+from ..process.base import Given, SiteMap
 from ..templates.registry import Registry
-from .events import Event, Observer
+from .events import (
+    Observer,
+    PlanReady,
+    RunDone,
+    Samples,
+    StepFinished,
+    StepStarted,
+    emit,
+)
+from .results import ExecutionResult, StepResult
 
-
-@dataclass(frozen=True)
-class StepResult:
-    """One step: what ran, whether it was feasible, what was measured, what failed."""
-
-    index: int
-    action: str
-    template: str
-    arguments: Mapping[str, str]
-    ok: bool
-    feasible: bool
-    measurements: Mapping[str, float] = field(default_factory=dict)
-    failed: tuple[str, ...] = ()
-    message: str = ""
-    sim_time_s: float = 0.0
-    wall_time_s: float = 0.0
-    series: Mapping[str, Any] = field(default_factory=dict, compare=False, repr=False)
-
-
-@dataclass(frozen=True)
-class ExecutionResult:
-    """Every step's result and the symbolic state reached."""
-
-    steps: tuple[StepResult, ...]
-    state: State
-
-    @property
-    def ok(self) -> bool:
-        """Return whether every step succeeded."""
-        return bool(self.steps) and all(step.ok for step in self.steps)
+#: Signals sampled at 1 kHz reach observers at this rate, Hz.
+SAMPLE_RATE_HZ = 100.0
 
 
 class Executor:
-    """Runs grounded templates in a context and tells its observers what happens."""
+    """Runs planned steps on a robot and tells its observers what happens."""
 
     def __init__(
-        self, registry: Registry, context: ExecutionContext, observers: Sequence[Observer] = ()
+        self,
+        registry: Registry,
+        robot,
+        sites: SiteMap,
+        settings: Mapping[str, Any] | None = None,
+        observers: Sequence[Observer] = (),
+        output_dir: Path | None = None,
     ) -> None:
         self.registry = registry
-        self.context = context
+        self.robot = robot
+        self.settings = dict(settings or {})
+        self.planner = StepPlanner(registry, robot, sites, self.settings, output_dir)
         self.observers = list(observers)
+        self.given = Given()
 
-    def _emit(self, kind: str, index: int = -1, action: str = "", **payload: Any) -> None:
-        event = Event(kind, self.context.scene.time_s, index, action, payload)
-        for observer in self.observers:
-            observer(event)
+    def emit(self, event) -> None:
+        """Tell the observers of an event."""
+        emit(self.observers, event)
 
-    def run_step(
-        self, index: int, action: GroundedAction, state: State
-    ) -> tuple[StepResult, State]:
+    def announce(self, steps: Iterable[PlannedStep], plan: Any = None) -> None:
+        """Tell the observers that ``steps`` are about to run."""
+        self.emit(PlanReady(self.robot.time_s, tuple(s.name for s in steps), plan))
+
+    def run_step(self, index: int, step: PlannedStep, state: State) -> tuple[StepResult, State]:
         """Run one step from ``state``; return its result and the next state."""
-        template = self.registry.template(action.header.name)
-        arguments = action.arguments
-        self._emit("step_started", index, action.name, template=template.name)
-        started_sim, started_wall = self.context.scene.time_s, time.perf_counter()
+        template = self.registry.template(step.template)
+        action = step.action
+        self.emit(StepStarted(self.robot.time_s, index, action.name, template.name))
+        started_sim, started_wall = self.robot.time_s, time.perf_counter()
 
         def finish(result: StepResult, next_state: State) -> tuple[StepResult, State]:
-            snapshot = self.context.scene.snapshot()
-            self._emit("step_finished", index, action.name, result=result, snapshot=snapshot)
+            if result.series:
+                self._emit_samples(index, started_sim, result.series)
+            snapshot = self.robot.scene.snapshot()
+            self.emit(StepFinished(self.robot.time_s, index, result, snapshot))
             return result, next_state
+
+        def refused(feasible: bool, message: str) -> StepResult:
+            return StepResult(
+                index,
+                action.name,
+                template.name,
+                action.arguments,
+                False,
+                feasible,
+                message=message,
+            )
 
         if not action.applicable(state):
             missing = sorted(str(f) for f in action.positive - state)
             message = f"preconditions do not hold: {', '.join(missing) or 'a negated one'}"
-            return finish(
-                StepResult(
-                    index, action.name, template.name, arguments, False, True, message=message
-                ),
-                state,
-            )
-        model = template.process_model()
-        feasibility = model.feasible(self.context, arguments)
-        if not feasibility.ok:
+            return finish(refused(True, message), state)
+        model = self.planner.model(template.name)
+        situation = self.planner.situation(action, self.robot.base_pose, self.given)
+        feasibility = model.feasible(situation)
+        if step.option.key not in {o.key for o in feasibility.options}:
+            reason = feasibility.reason or "the planned option is no longer among the feasible"
+            return finish(refused(False, f"infeasible: {reason}"), state)
+        try:
+            outcome = model.execute(situation, step.option)
+        except ExecutionError as exc:  # the simulated world failed: the step did not happen
             result = StepResult(
                 index,
                 action.name,
                 template.name,
-                arguments,
+                action.arguments,
                 False,
-                False,
-                message=f"infeasible: {feasibility.reason}",
+                True,
+                message=f"fault: {exc}",
+                sim_time_s=self.robot.time_s - started_sim,
+                fault=True,
             )
             return finish(result, state)
-        outcome = model.execute(self.context, arguments)
+        self.given = self.given.plus(outcome.result)
         failed = tuple(
-            check.text for check in template.postconditions if not check.holds(outcome.measurements)
+            check.text
+            for check in template.postconditions
+            if not check.holds(outcome.measurements, self.settings)
         )
         next_state = action.apply(state)
         if failed:
@@ -114,26 +129,47 @@ class Executor:
             index,
             action.name,
             template.name,
-            arguments,
+            action.arguments,
             not failed,
             True,
             {name: float(value) for name, value in outcome.measurements.items()},
             failed,
             outcome.message,
-            self.context.scene.time_s - started_sim,
+            self.robot.time_s - started_sim,
             time.perf_counter() - started_wall,
             dict(outcome.series),
+            tuple(outcome.files),
         )
         return finish(result, next_state)
 
-    def run(self, plan: Sequence[GroundedAction], state: State) -> ExecutionResult:
-        """Run ``plan`` from ``state``, stopping at the first step that does not succeed."""
-        self._emit("plan", steps=[a.name for a in plan])
+    def _emit_samples(self, index: int, started_s: float, series: Mapping[str, Any]) -> None:
+        times = np.asarray(series["time_s"], dtype=float)
+        if len(times) < 2:
+            return
+        every = max(1, round(1.0 / (SAMPLE_RATE_HZ * float(np.median(np.diff(times))))))
+        decimated = {name: np.asarray(values)[::every] for name, values in series.items()}
+        decimated["time_s"] = started_s + decimated["time_s"]
+        self.emit(Samples(self.robot.time_s, index, SAMPLE_RATE_HZ, decimated))
+
+    def replan(
+        self,
+        state: State,
+        goal: Iterable[Fact],
+        actions: Sequence[GroundedAction],
+        avoid: frozenset[tuple[str, Hashable]] = frozenset(),
+    ) -> list[PlannedStep]:
+        """Plan from the reached state with the robot where it now is (PlanningError if no
+        feasible way is left)."""
+        return self.planner.plan(state, goal, actions, self.robot.base_pose, self.given, avoid)
+
+    def run(self, steps: Sequence[PlannedStep], state: State) -> ExecutionResult:
+        """Run ``steps`` from ``state``, stopping at the first step that does not succeed."""
+        self.announce(steps)
         results = []
-        for index, action in enumerate(plan):
-            result, state = self.run_step(index, action, state)
+        for index, step in enumerate(steps):
+            result, state = self.run_step(index, step, state)
             results.append(result)
             if not result.ok:
                 break
-        self._emit("done", ok=all(r.ok for r in results))
+        self.emit(RunDone(self.robot.time_s, all(r.ok for r in results)))
         return ExecutionResult(tuple(results), state)

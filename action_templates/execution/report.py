@@ -71,7 +71,7 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
         "body": layout.body,
         "layout": str(layout.path),
         "end_effector": layout.end_effector,
-        "controller": layout.controller,
+        "controller": layout.controller or "each template's own",
         "tolerances": {
             "distance_m": layout.tolerances.distance_m,
             "tilt_deg": layout.tolerances.tilt_deg,

@@ -1,8 +1,9 @@
 """Deploy one geophone: from the rover's rack to an upright, fully inserted stand.
 
-The world has a lander, one site 2 m east of it, the rover and one geophone in its rack.
-The templates owned by those objects are grounded, a breadth-first search finds the
-shortest sequence that reaches ``deployed(g1, s1)`` (and any extra goal facts), and the
+The world has a lander, one site 2 m east of it, the rover and one geophone in its rack. The
+symbolic problem is the vocabulary's (its ``deployment`` section, as for a network), the goal
+its ``station_goal`` for ``g1`` at ``s1`` and any extra goal facts; the same planner as a
+network's finds the cheapest feasible sequence of the templates those objects own, and the
 executor runs it on the simulated rover, checking every step by sensing.
 """
 
@@ -14,31 +15,31 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
-from ..experiment.truth import Mismatch, plant_truth
-from ..model.actions import GroundedAction, ground
+from ..errors import InputError, PlanningError
+from ..model.actions import ground
 from ..model.logic import Fact, LogicError, parse_fact, parse_literal
-from ..model.search import breadth_first_plan
-from ..process.base import ExecutionContext
+from ..planning.steps import PlannedStep, StepPlanner
+from ..process.base import SiteMap
+from ..robot.runtime import Robot
 from ..sim.scene import DeploymentScene
-from ..soil.models import build_model
 from ..soil.parameters import Soil
-from ..soil.tabulated import TabulatedForce
+from ..soil.truth import Mismatch, controller_law, plant_truth
 from ..templates.registry import Registry, load_registry
 from .events import Observer
-from .executor import ExecutionResult, Executor
+from .executor import Executor
+from .results import ExecutionResult
 
 OBJECTS = {"rover": "rover", "g1": "geophone", "lander": "lander", "s1": "site"}
 LOCATIONS = {"lander": (0.0, 0.0), "s1": (2.0, 0.0)}
-INITIAL = ("at_base(rover, lander)", "in_rack(g1, rover)", "hand_empty(rover)", "site_free(s1)")
-GOAL = ("deployed(g1, s1)",)
+#: The rover starts parked west of the lander, facing east (x, y m, yaw rad).
+START_POSE = (-0.55, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
 class SingleResult:
     """The plan found and what executing it gave."""
 
-    plan: tuple[GroundedAction, ...]
+    plan: tuple[PlannedStep, ...]
     execution: ExecutionResult
     end_effector: str
     soil: str
@@ -59,18 +60,6 @@ def _goal_fact(registry: Registry, text: str) -> Fact:
     return fact
 
 
-def grounded_actions(registry: Registry, objects: dict[str, str]) -> list[GroundedAction]:
-    """Ground every template the objects' classes own over the objects."""
-    types = registry.vocabulary.types
-    classes = {kind for kind in objects.values()}
-    owners = {c for c in registry.classes if any(types.is_a(k, c) for k in classes)}
-    return [
-        action
-        for template in registry.templates_for(owners)
-        for action in ground(template.header, objects, types)
-    ]
-
-
 def deploy_one(
     soil: Soil,
     end_effector: str = "docking",
@@ -79,33 +68,51 @@ def deploy_one(
     extra_goal: Iterable[str] = (),
     observers: Sequence[Observer] = (),
     mismatch: float = 0.2,
+    registry: Registry | None = None,
 ) -> SingleResult:
-    """Plan and run the deployment of one geophone into ``soil``."""
-    registry = load_registry(template_folders)
-    initial = frozenset(parse_fact(text) for text in INITIAL)
-    goal: set[Fact] = {parse_fact(text) for text in GOAL}
+    """Plan and run the deployment of one geophone into ``soil``.
+
+    Raise :class:`PlanningError` when no feasible sequence reaches the goal.
+    """
+    registry = registry or load_registry(template_folders)
+    problem = registry.deployment
+    names = {"r": "rover", "l": "lander"}
+    initial = problem.facts("initial", **names) | problem.facts("site", **names, s="s1")
+    initial |= problem.facts("in_rack", **names, g="g1")
+    goal = problem.facts("station_goal", **names, g="g1", s="s1")
     goal |= {_goal_fact(registry, text) for text in extra_goal}
-    plan = breadth_first_plan(initial, goal, grounded_actions(registry, OBJECTS))
 
     rng = np.random.default_rng(seed)
     truth = plant_truth(soil, "default", Mismatch.draw(mismatch, rng))
-    model = build_model("empirical" if soil.empirical is not None else soil.preferred_model, soil)
-    geophone = registry.classes["geophone"].properties
+    properties = registry.classes["geophone"].properties
     scene = DeploymentScene(
         soil.gravity_m_s2,
         lambda x, y: truth,
         ["g1"],
         end_effector=end_effector,
         seed=seed,
-        imu_noise_deg=float(geophone.get("imu_noise_deg", 0.05)),
-        imu_bias_deg=float(geophone.get("imu_bias_deg", 0.2)),
+        imu_noise_deg=float(properties.get("imu_noise_deg", 0.05)),
+        imu_bias_deg=float(properties.get("imu_bias_deg", 0.2)),
     )
+    robot = Robot(scene)
     try:
-        law = TabulatedForce.from_model(model)
-        context = ExecutionContext(scene, dict(LOCATIONS), lambda x, y: law)
-        scene.set_base_pose(*context.base_pose_for("lander"))
-        context.at["rover"] = "lander"
-        execution = Executor(registry, context, observers).run(plan, initial)
+        scene.set_base_pose(*START_POSE)
+        law = controller_law(soil)
+        sites = SiteMap(dict(LOCATIONS), lambda x, y: law)
+        types = registry.vocabulary.types
+        owners = {c for c in registry.classes if any(types.is_a(k, c) for k in OBJECTS.values())}
+        actions = [
+            action
+            for template in registry.templates_for(owners)
+            for action in ground(template.header, OBJECTS, types)
+        ]
+        # The robot's world has not been stepped yet: it serves the planner's kinematics.
+        plan = StepPlanner(registry, robot, sites, {}).plan(
+            frozenset(initial), goal, actions, robot.base_pose
+        )
+        execution = Executor(registry, robot, sites, {}, observers).run(plan, frozenset(initial))
+    except PlanningError as exc:
+        raise PlanningError(f"no plan reaches {', '.join(map(str, sorted(goal)))}: {exc}") from None
     finally:
-        scene.close()
+        robot.close()
     return SingleResult(tuple(plan), execution, end_effector, soil.name, seed)

@@ -1,10 +1,12 @@
 """One geophone insertion on the simulated arm: the paper's Sec. 4 trial.
 
-The arm holds the docked geophone with its tip on the surface, the desired tip then moves
-straight down at 38 mm/s to full spike depth and holds. Every millisecond the soil plant
-acts on the spike, the controller computes torques from the arm's state, and the world
-steps. Depths are measured by the robot's kinematics (the tool point is the spike tip);
-the plant's own depth is kept beside them.
+The rover's arm, on its deck over flat ground, holds the docked geophone with its tip on the
+surface ``site_xy`` in front of it; the desired tip then moves straight down at 38 mm/s to
+full spike depth and holds. It runs through the robot runtime that a deployment uses
+(:class:`~..robot.runtime.Robot`): every millisecond the soil plant acts on the spike, the
+controller computes torques from the arm's state, and the world steps. Depths are measured
+by the robot's kinematics (the tool point is the spike tip); the plant's own depth is kept
+beside them. The force sensor is the docking interface's, tared for the geophone's weight.
 """
 
 from __future__ import annotations
@@ -17,22 +19,18 @@ from numpy.typing import NDArray
 
 from ..control import CONTROLLER_NAMES
 from ..control.factory import make_controller
-from ..control.impedance import ImpedanceController
 from ..control.state import CartesianTarget
-from ..control.state_space import StateSpaceController
 from ..control.trajectory import TrapezoidalMove
-from ..sim.arm import FLANGE_OFFSET_M, READY_POSTURE, Arm
-from ..sim.geophone import Geophone, GeophoneGeometry
-from ..sim.soil_plant import PlantConfig, SoilPlant
-from ..sim.world import World
+from ..robot.frames import DOWN, NOMINAL_TIP
+from ..robot.runtime import Robot
+from ..sim.scene import DeploymentScene
+from ..sim.soil_plant import PlantConfig
 from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.plant_truth import PlantTruth
 from ..soil.tabulated import TabulatedForce
 
 Vector = NDArray[np.float64]
 CONTROLLERS = CONTROLLER_NAMES
-#: Flange z pointing down: the spike vertical, tip first.
-DOWN = np.array([1.0, 0.0, 0.0, 0.0])
 
 
 @dataclass(frozen=True)
@@ -45,7 +43,6 @@ class InsertionSettings:
     hold_s: float = 1.0
     steady_window_s: float = 0.2
     site_xy: tuple[float, float] = (0.55, 0.0)
-    surface_z: float = 0.10
     force_noise_n: float = 0.0
     seed: int = 0
     release: bool = False
@@ -68,9 +65,8 @@ class InsertionTrace:
     """Sampled signals of one trial at 1 kHz (depths in m, forces in N, upward positive).
 
     ``soil_force_n`` is the plant's vertical force on the spike (the truth);
-    ``measured_force_n`` is what a force sensor in the docking interface reads, zeroed with
-    the geophone hanging above the soil, plus the sensor noise: it also feels the
-    geophone's inertia.
+    ``measured_force_n`` is what the force sensor in the docking interface reads, tared for
+    the geophone's weight, plus the sensor noise: it also feels the geophone's inertia.
     """
 
     time_s: Vector
@@ -130,6 +126,12 @@ def metrics_of(trace: InsertionTrace, settings: InsertionSettings) -> InsertionM
     )
 
 
+def bench_robot(truth: PlantTruth, seed: int = 0) -> Robot:
+    """Return the rover's arm over flat ground with soil ``truth`` under it and nothing held."""
+    scene = DeploymentScene(truth.soil.gravity_m_s2, lambda x, y: truth, [], seed=seed)
+    return Robot(scene)
+
+
 def run_insertion(
     controller_name: str,
     truth: PlantTruth,
@@ -144,53 +146,50 @@ def run_insertion(
     """
     settings = settings or InsertionSettings()
     rng = np.random.default_rng(settings.seed)
-    with World(truth.soil.gravity_m_s2) as world:
-        arm = Arm(world.client)
-        tip_local = np.array([0.0, 0.0, FLANGE_OFFSET_M + GeophoneGeometry().dock_to_tip_m])
-        start = np.array([*settings.site_xy, settings.surface_z])
-        posture = arm.inverse_kinematics(tip_local, start, DOWN, READY_POSTURE)
-        position, orientation = Geophone.docked_pose(arm)
-        geophone = Geophone(world.client, position, orientation)
-        geophone.dock(arm)
-        plant = SoilPlant(geophone, truth, settings.surface_z, plant_config)
-        controller = make_controller(controller_name, posture, feed_forward_law, settings.surface_z)
+    robot = bench_robot(truth, settings.seed)
+    try:
+        surface_z = robot.height_at(*settings.site_xy)
+        start = np.array([*settings.site_xy, surface_z])
+        posture = robot.reach(start, DOWN, NOMINAL_TIP)
+        if posture is None:
+            raise ValueError(f"the arm cannot hold the tip at {settings.site_xy} m")
+        robot.scene.arm.reset(posture)
+        robot.hand_over("g1")
+        plant = robot.scene.start_soil("g1", plant_config)
+        controller = make_controller(controller_name, posture, feed_forward_law, surface_z)
         controller.reset()
-
         move = settings.move
         duration = settings.settle_s + move.duration_s + settings.hold_s
-        steps = round(duration / world.timestep_s)
+        steps = round(duration / robot.scene.timestep_s)
         rows = np.zeros((steps, 7))
         down = np.array([0.0, 0.0, -1.0])
-        # The force sensor is zeroed with the geophone hanging still above the soil.
-        tare_step, tare = int(0.5 * settings.settle_s / world.timestep_s), 0.0
         noise = rng.normal(0.0, settings.force_noise_n, steps)
-        for i in range(steps):
-            t = i * world.timestep_s
+
+        def target_at(t: float) -> CartesianTarget:
             covered, speed, acceleration = move.at(t - settings.settle_s)
-            desired = start + down * covered
-            target = CartesianTarget(desired, DOWN, down * speed, down * acceleration)
-            plant.step()
-            state = arm.robot_state(tip_local)
-            output = controller.command(state, target, world.timestep_s)
-            arm.apply_torque(output.torque)
-            world.step()
-            sensed = geophone.dock_force()[2]
-            if i == tare_step:
-                tare = sensed
+            return CartesianTarget(start + down * covered, DOWN, down * speed, down * acceleration)
+
+        def record(t: float, state, output, target: CartesianTarget) -> None:
+            i = round(t / robot.scene.timestep_s)
             rows[i] = (
                 t,
-                settings.surface_z - desired[2],
-                settings.surface_z - state.position[2],
+                surface_z - target.position[2],
+                surface_z - state.position[2],
                 plant.state.depth_m,
                 plant.state.vertical_force_n,
-                sensed - tare + noise[i],
+                robot.sensed_force_z() + noise[i],
                 output.feed_forward_z,
             )
             if on_step is not None and i % 100 == 0:
                 on_step(i / steps)
+
+        robot.follow(controller, target_at, duration, on_step=record)
         if settings.release:
-            release(world, arm, geophone, plant, controller, tip_local, settings)
-        final_tilt = geophone.tilt_deg()
+            kick = np.array([*settings.release_impulse_nms, 0.0])
+            robot.release_and_retreat(0.05, settings.after_release_s, kick)
+        final_tilt = robot.scene.geophones["g1"].tilt_deg()
+    finally:
+        robot.close()
     trace = InsertionTrace(*rows.T)
     return InsertionResult(
         controller_name,
@@ -200,35 +199,3 @@ def run_insertion(
         final_tilt,
         settings.release,
     )
-
-
-def release(
-    world: World,
-    arm: Arm,
-    geophone: Geophone,
-    plant: SoilPlant,
-    controller: StateSpaceController | ImpedanceController,
-    tip_local: Vector,
-    settings: InsertionSettings,
-) -> None:
-    """Let go of the geophone, kick it with an angular impulse, back off and let it settle.
-
-    ``release_impulse_nms`` (N·m·s about world x and y) stands for what a gripper's release
-    does to the housing; the docking interface releases cleanly (zero impulse).
-    """
-    state = arm.robot_state(tip_local)
-    geophone.release(arm)
-    impulse = np.array([*settings.release_impulse_nms, 0.0])
-    retreat = state.position + np.array([0.0, 0.0, 0.05])
-    if isinstance(controller, ImpedanceController):
-        controller = ImpedanceController(controller.posture, controller.gains, None)
-    for i in range(round(settings.after_release_s / world.timestep_s)):
-        plant.step()
-        if i == 0 and np.any(impulse):
-            geophone.kick(impulse, world.timestep_s)
-        fraction = min(1.0, i * world.timestep_s / 0.5)
-        target = CartesianTarget(state.position + (retreat - state.position) * fraction, DOWN)
-        arm.apply_torque(
-            controller.command(arm.robot_state(tip_local), target, world.timestep_s).torque
-        )
-        world.step()

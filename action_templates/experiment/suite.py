@@ -22,9 +22,9 @@ from ..soil.models import build_model
 from ..soil.parameters import Soil
 from ..soil.plant_truth import PlantTruth
 from ..soil.tabulated import TabulatedForce
+from ..soil.truth import Mismatch, plant_truth
 from .identify import identify
 from .insertion import CONTROLLERS, InsertionResult, InsertionSettings, run_insertion
-from .truth import Mismatch, plant_truth
 
 METRIC_COLUMNS = (
     "soil",

@@ -22,7 +22,8 @@ class Parameter:
 class TemplateHeader:
     """The symbolic part of an Action Template: what it needs and what it changes.
 
-    ``failure_add`` and ``failure_delete`` are the effects when a postcondition fails.
+    ``failure_add`` and ``failure_delete`` are the effects when a postcondition fails;
+    ``cost`` (dimensionless, > 0) is what one use of the template weighs in a cheapest plan.
     """
 
     name: str
@@ -33,6 +34,7 @@ class TemplateHeader:
     delete: tuple[Literal, ...]
     failure_add: tuple[Literal, ...] = ()
     failure_delete: tuple[Literal, ...] = ()
+    cost: float = 1.0
 
     @property
     def variable_types(self) -> dict[str, str]:
@@ -56,6 +58,11 @@ class GroundedAction:
     def name(self) -> str:
         """Return e.g. ``insert(g1, s1, rover)``."""
         return f"{self.header.name}({', '.join(obj for _, obj in self.binding)})"
+
+    @property
+    def cost(self) -> float:
+        """Return the template's cost (dimensionless)."""
+        return self.header.cost
 
     @property
     def arguments(self) -> dict[str, str]:

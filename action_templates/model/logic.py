@@ -7,7 +7,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
 _ATOM = re.compile(r"^\s*(not\s+)?([a-z][a-z0-9_]*)\s*\(\s*([^()]*?)\s*\)\s*$")
-_NAME = re.compile(r"^[a-z_][a-z0-9_]*$")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 class LogicError(ValueError):

@@ -6,6 +6,13 @@ distances to every source at the planned position; the tolerance ``distance_m`` 
 far the as-built distances may differ from them. The file is checked against
 ``schemas/layout.schema.json`` and then for what a schema cannot say: unique names, known
 sources and soils, everything on the terrain.
+
+Optional goals say what must hold at the end besides every geophone deployed:
+``station_goals`` are literals over the one variable ``s``, each to hold for every receiver
+with ``s`` bound to its site object (e.g. ``imaged(s)``); ``goals`` are ground facts over
+object names, for the network as a whole. Their syntax is checked here; their predicates
+against the templates' vocabulary by the planner, which reports a wrong one with
+:meth:`Layout.goal_error`.
 """
 
 from __future__ import annotations
@@ -15,10 +22,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
+from ..model.logic import Fact, LogicError, parse_fact, parse_literal
 from ..soil.parameters import GRAVITY_M_S2, Soil, load_soil, resolve_soil, shipped_soil_names
 from ..yamlio import Document, load_document, validate
 
 XY = tuple[float, float]
+STATION_VARIABLE = "s"  # the variable of a station goal: the receiver's site object
+GOAL_FIELDS = ("station_goals", "goals")
 
 
 @dataclass(frozen=True)
@@ -68,7 +79,11 @@ class Tolerances:
 
 @dataclass(frozen=True)
 class Layout:
-    """A loaded, checked layout."""
+    """A loaded, checked layout.
+
+    ``station_goals`` and ``goals`` keep the goals' text as written; ``goal_lines`` maps the
+    field of each (``station_goals[0]``, ``goals[1]``, ...) to its line in the file.
+    """
 
     name: str
     body: str
@@ -82,11 +97,14 @@ class Layout:
     sources: tuple[Station, ...]
     receivers: tuple[Station, ...]
     tolerances: Tolerances
-    controller: str
+    controller: str | None  # None: each insertion template's own controller
     end_effector: str
     path: Path
     origin: dict[str, Any] | None = None
     lines: dict[str, int] = field(default_factory=dict)
+    station_goals: tuple[str, ...] = ()
+    goals: tuple[str, ...] = ()
+    goal_lines: dict[str, int] = field(default_factory=dict)
 
     @property
     def gravity_m_s2(self) -> float:
@@ -103,6 +121,22 @@ class Layout:
             if distance(point, region.center) <= region.radius_m:
                 return region.soil
         return self.soil
+
+    def station_goal_facts(self, site: str) -> frozenset[Fact]:
+        """Return the station goals with ``s`` bound to the site object ``site``."""
+        binding = {STATION_VARIABLE: site}
+        return frozenset(parse_literal(text).ground(binding) for text in self.station_goals)
+
+    def goal_facts(self) -> frozenset[Fact]:
+        """Return the network's goal facts."""
+        return frozenset(parse_fact(text) for text in self.goals)
+
+    def goal_error(self, kind: str, index: int, message: str) -> InputError:
+        """Return an :class:`InputError` at goal ``index`` of ``kind`` (one of GOAL_FIELDS)."""
+        key = f"{kind}[{index}]"
+        if key not in self.goal_lines:
+            raise KeyError(f"the layout has no {key}")
+        return InputError(self.path, self.goal_lines[key], key, message)
 
 
 def distance(a: XY, b: XY) -> float:
@@ -127,6 +161,29 @@ def _soil(doc: Document, where: tuple, name: str) -> Soil:
         known = ", ".join(shipped_soil_names())
         raise doc.error(where, f"unknown soil {name!r} (shipped: {known}; or a path to a .yaml)")
     return resolve_soil(name)
+
+
+def _goals(doc: Document, kind: str) -> tuple[str, ...]:
+    """Return the goals of field ``kind`` after checking their syntax."""
+    texts = tuple(doc.data.get(kind, ()))
+    for i, text in enumerate(texts):
+        where = (kind, i)
+        try:
+            literal = parse_literal(text)
+        except LogicError as exc:
+            raise doc.error(where, str(exc)) from None
+        if not literal.positive:
+            raise doc.error(where, f"a goal cannot be negated: {text!r}")
+        if kind == "station_goals":
+            others = [arg for arg in literal.args if arg != STATION_VARIABLE]
+            if others or not literal.args:
+                got = repr(others[0]) if others else "no argument"
+                raise doc.error(
+                    where,
+                    f"a station goal is over the one variable {STATION_VARIABLE!r} "
+                    f"(the receiver's site), e.g. 'imaged({STATION_VARIABLE})'; got {got}",
+                )
+    return texts
 
 
 def layout_from_document(doc: Document) -> Layout:
@@ -205,6 +262,7 @@ def layout_from_document(doc: Document) -> Layout:
         )
         for i, region in enumerate(world.get("soil_regions", []))
     )
+    goals = {kind: _goals(doc, kind) for kind in GOAL_FIELDS}
     tol = data["tolerances"]
     rover = data.get("rover", {})
     return Layout(
@@ -222,11 +280,18 @@ def layout_from_document(doc: Document) -> Layout:
         tolerances=Tolerances(
             float(tol["distance_m"]), float(tol["tilt_deg"]), float(tol.get("max_slope_deg", 15))
         ),
-        controller=data.get("controller", "impedance_ff"),
+        controller=data.get("controller"),
         end_effector=data.get("end_effector", "docking"),
         path=doc.path,
         origin=data.get("origin"),
         lines={name: doc.line_of(where) for name, where in names.items()},
+        station_goals=goals["station_goals"],
+        goals=goals["goals"],
+        goal_lines={
+            f"{kind}[{i}]": doc.line_of((kind, i))
+            for kind in GOAL_FIELDS
+            for i in range(len(goals[kind]))
+        },
     )
 
 

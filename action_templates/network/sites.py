@@ -103,3 +103,37 @@ def check_layout(layout: Layout) -> None:
                 )
     if math.isclose(layout.tolerances.distance_m, 0.0):
         raise PlanningError("tolerances.distance_m must be positive")
+
+
+def distance_error(layout: Layout, planned: XY, point: XY) -> float:
+    """Return the largest change of a source distance with the geophone at ``point`` instead
+    of at the ``planned`` position, m."""
+    return max(
+        abs(distance(point, s.position) - distance(planned, s.position)) for s in layout.sources
+    )
+
+
+#: Steps along the circle about the first source by which a retried site moves, m.
+RETRY_STEPS_M = (0.03, -0.03, 0.06, -0.06, 0.09, -0.09)
+
+
+def retry_sites(terrain: Terrain, layout: Layout, placed: PlacedReceiver) -> tuple[XY, ...]:
+    """Return points a site may move to for a retry, nearest first.
+
+    They lie along the circle about the first source (so that distance keeps), where a
+    geophone can go, with every source distance within 0.8 × the tolerance of the planned
+    one (a margin for placement).
+    """
+    x, y = placed.site
+    source = layout.sources[0].position
+    radial = (x - source[0], y - source[1])
+    norm = max(math.hypot(*radial), 1e-9)
+    tangent = (-radial[1] / norm, radial[0] / norm)
+    points = []
+    for step in RETRY_STEPS_M:
+        point = (x + step * tangent[0], y + step * tangent[1])
+        if distance_error(layout, placed.planned, point) > 0.8 * layout.tolerances.distance_m:
+            continue
+        if not site_problem(terrain, layout, point):
+            points.append(point)
+    return tuple(points)

@@ -4,33 +4,47 @@
    infeasible one within its distance tolerance (:mod:`..network.sites`).
 2. Order the sites on the traversability graph, with lander visits to refill the rack
    (:mod:`.route`).
-3. Choose for every site a base pose from which the arm reaches rack, hover, surface and
-   full depth, backtracking over approach headings (:mod:`.feasibility`).
-4. Chain the templates: for each leg of the tour a breadth-first search reaches that leg's
-   sub-goal — the next geophone deployed at the leg's site, or the rack refilled at the
-   lander — over the templates the world's objects own, grounded only for that leg's
-   objects and that leg's drive. Grounding ``drive_to`` over all pairs of places would be
-   quadratic in the sites; one leg at a time the plan grows linearly with them.
+3. Chain the templates leg by leg (:class:`.steps.StepPlanner`): each leg's sub-goal is the
+   set of goal facts that name its objects — the vocabulary's ``station_goal`` for the leg's
+   geophone and site, the layout's ``station_goals`` for its site, the layout's network
+   ``goals`` on the last leg that names all their objects, or the vocabulary's
+   ``refill_goal`` at the lander — reached by the cheapest sequence of the templates the
+   world's objects own whose every step its process model finds feasible from where the
+   previous steps leave the rover. Grounding ``drive_to`` over all pairs of places would be
+   quadratic in the sites; one leg at a time, among its own places, the plan grows linearly.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
+from typing import Any
 
 from ..errors import PlanningError
 from ..model.actions import GroundedAction, ground
-from ..model.logic import Fact, State
-from ..model.search import NoPlan, breadth_first_plan
+from ..model.logic import Fact, LogicError, State, parse_fact, parse_literal
 from ..network.layout import XY, Layout
-from ..network.sites import PlacedReceiver, check_layout, place_receiver
+from ..network.sites import (
+    PlacedReceiver,
+    check_layout,
+    distance_error,
+    place_receiver,
+    retry_sites,
+)
 from ..network.terrain import Terrain
+from ..process.base import BasePose, SiteMap
+from ..soil.tabulated import TabulatedForce
+from ..soil.truth import controller_law
 from ..templates.registry import Registry
-from .feasibility import choose_headings
-from .route import Leg, TraversabilityGraph
+from .route import Leg, TraversabilityGraph, can_stand
+from .steps import PlannedStep, StepPlanner, base_after
 
 ROVER = "rover"
 LANDER = "lander"
+#: The rover starts parked this far west of the lander, facing east, m.
+PARK_OFFSET_M = 0.55
 
 
 def site_object(receiver: str) -> str:
@@ -43,9 +57,26 @@ def geophone_object(index: int) -> str:
     return f"g{index}"
 
 
+def place_object(leg_end: str) -> str:
+    """Return the object name of a tour stop (a receiver's site or the lander)."""
+    return LANDER if leg_end == LANDER else site_object(leg_end)
+
+
+def layout_settings(layout: Layout) -> dict[str, Any]:
+    """Return the names a layout sets for every template: postconditions' limits and the
+    parameters of the same name (the controller, where the layout names one)."""
+    settings: dict[str, Any] = {
+        "tilt_limit_deg": layout.tolerances.tilt_deg,
+        "distance_tolerance_m": layout.tolerances.distance_m,
+    }
+    if layout.controller is not None:
+        settings["controller"] = layout.controller
+    return settings
+
+
 @dataclass(frozen=True)
 class NetworkPlan:
-    """Where each geophone goes, the drive legs and the grounded steps, in order."""
+    """Where each geophone goes, the drive legs and the planned steps, in order."""
 
     layout: Layout
     terrain: Terrain
@@ -54,16 +85,21 @@ class NetworkPlan:
     objects: dict[str, str]
     initial: State
     goal: frozenset[Fact]
-    steps: tuple[GroundedAction, ...]
+    steps: tuple[PlannedStep, ...]
     assignment: dict[str, str]  # receiver -> geophone
-    headings: dict[str, float] = field(default_factory=dict)  # site object -> base yaw, rad
+    sites: SiteMap
+    start_pose: BasePose
+    settings: Mapping[str, Any] = field(default_factory=dict)
+    #: What each receiver's station must reach (its leg's sub-goal), for replanning it.
+    station_goals: Mapping[str, frozenset[Fact]] = field(default_factory=dict)
 
     def site_xy(self, place: str) -> XY:
         """Return the (x, y) of a place object (a site or the lander)."""
-        if place == LANDER:
-            return self.layout.lander
-        receiver = next(r for r in self.receivers if site_object(r.name) == place)
-        return receiver.site
+        return self.sites.places[place]
+
+    def templates_used(self) -> list[str]:
+        """Return the names of the templates the steps use, in first use order."""
+        return list(dict.fromkeys(step.template for step in self.steps))
 
 
 def _terrain(layout: Layout) -> Terrain:
@@ -73,59 +109,81 @@ def _terrain(layout: Layout) -> Terrain:
 
 
 def leg_actions(
-    registry: Registry,
-    objects: dict[str, str],
-    start: str,
-    end: str,
-    geophones: list[str],
+    registry: Registry, objects: dict[str, str], places: Sequence[str], geophones: Sequence[str]
 ) -> list[GroundedAction]:
-    """Ground the templates for the objects one leg involves, with that leg's drive only."""
-    involved = {ROVER, LANDER, start, end, *geophones}
-    subset = {name: objects[name] for name in involved if name in objects}
+    """Ground the templates for the objects one leg involves: the rover, the leg's places
+    (its start, its end and the lander) and geophones."""
+    involved = {ROVER, LANDER, *places, *geophones}
+    subset = {name: objects[name] for name in sorted(involved) if name in objects}
     types = registry.vocabulary.types
     owners = {c for c in registry.classes if any(types.is_a(k, c) for k in subset.values())}
-    actions = []
-    for template in registry.templates_for(owners):
-        for action in ground(template.header, subset, types):
-            args = action.arguments
-            if template.name == "drive_to" and (args.get("from"), args.get("to")) != (start, end):
-                continue
-            actions.append(action)
-    return actions
+    return [
+        action
+        for template in registry.templates_for(owners)
+        for action in ground(template.header, subset, types)
+    ]
 
 
-def place_object(leg_end: str) -> str:
-    """Return the object name of a tour stop (a receiver's site or the lander)."""
-    return LANDER if leg_end == LANDER else site_object(leg_end)
-
-
-def symbolic_problem(receivers: list[str], capacity: int) -> tuple[dict[str, str], State]:
+def symbolic_problem(
+    registry: Registry, receivers: Sequence[str], capacity: int
+) -> tuple[dict[str, str], State]:
     """Return the objects and the initial state of a network of named receivers."""
-    count = len(receivers)
+    problem = registry.deployment
     objects = {ROVER: "rover", LANDER: "lander"}
     objects |= {site_object(name): "site" for name in receivers}
-    objects |= {geophone_object(i): "geophone" for i in range(1, count + 1)}
-    initial: set[Fact] = {Fact("at_base", (ROVER, LANDER)), Fact("hand_empty", (ROVER,))}
-    initial |= {Fact("site_free", (site_object(name),)) for name in receivers}
-    for i in range(1, count + 1):
-        if i <= capacity:
-            initial.add(Fact("in_rack", (geophone_object(i), ROVER)))
-        else:
-            initial.add(Fact("stored", (geophone_object(i), LANDER)))
+    objects |= {geophone_object(i): "geophone" for i in range(1, len(receivers) + 1)}
+    initial = problem.facts("initial", r=ROVER, l=LANDER)
+    for name in receivers:
+        initial |= problem.facts("site", r=ROVER, l=LANDER, s=site_object(name))
+    for i in range(1, len(receivers) + 1):
+        part = "in_rack" if i <= capacity else "stored"
+        initial |= problem.facts(part, r=ROVER, l=LANDER, g=geophone_object(i))
     return objects, frozenset(initial)
 
 
+def station_goals(registry: Registry, layout: Layout | None, geophone: str, site: str) -> set[Fact]:
+    """Return what deploying ``geophone`` at ``site`` must achieve."""
+    goal = registry.deployment.facts("station_goal", r=ROVER, l=LANDER, g=geophone, s=site)
+    return goal | (layout.station_goal_facts(site) if layout is not None else set())
+
+
+def _check_goals(registry: Registry, layout: Layout, objects: dict[str, str]) -> list[Fact]:
+    """Check the layout's goals against the vocabulary; return the network goals."""
+    vocabulary = registry.vocabulary
+    for i, text in enumerate(layout.station_goals):
+        try:
+            vocabulary.check_literal(parse_literal(text), {"s": "site"})
+        except LogicError as exc:
+            raise layout.goal_error("station_goals", i, str(exc)) from None
+    facts = []
+    for i, text in enumerate(layout.goals):
+        try:
+            fact = parse_fact(text)
+            unknown = [a for a in fact.args if a not in objects]
+            if unknown:
+                known = ", ".join(sorted(objects))
+                raise LogicError(f"no object {unknown[0]!r} (objects: {known})")
+            vocabulary.check_literal(parse_literal(text), {a: objects[a] for a in fact.args})
+        except LogicError as exc:
+            raise layout.goal_error("goals", i, str(exc)) from None
+        facts.append(fact)
+    return facts
+
+
 def chain_templates(
-    registry: Registry,
+    planner: StepPlanner,
     objects: dict[str, str],
     initial: State,
-    legs,
+    legs: Sequence[Any],
     capacity: int,
-) -> tuple[list[GroundedAction], dict[str, str]]:
-    """Search each leg's sub-goal in turn; return the steps and receiver -> geophone.
-
-    ``legs`` need only ``start`` and ``end`` (receiver names or ``lander``).
-    """
+    start_pose: BasePose,
+    goal_of_station: Callable[[str, str], set[Fact]],
+    network_goals: Sequence[Fact] = (),
+) -> tuple[list[PlannedStep], dict[str, str], dict[str, frozenset[Fact]]]:
+    """Plan each leg's sub-goal in turn; return the steps, receiver -> geophone and each
+    receiver's sub-goal. ``legs`` need only ``start`` and ``end`` (receiver names or
+    ``lander``)."""
+    registry = planner.registry
     count = sum(kind == "geophone" for kind in objects.values())
     # The state is kept as facts indexed by the set of objects they name, so that each leg
     # gathers only the facts among its own few objects and applies its steps in place:
@@ -134,27 +192,37 @@ def chain_templates(
     for fact in initial:
         by_args.setdefault(frozenset(fact.args), set()).add(fact)
     arity = max((len(p.types) for p in registry.vocabulary.predicates.values()), default=1)
-    steps: list[GroundedAction] = []
+    involved_in = [{ROVER, LANDER, place_object(leg.start), place_object(leg.end)} for leg in legs]
+    late_goals: dict[int, set[Fact]] = {}
+    for fact in network_goals:
+        last = max(
+            (i for i, names in enumerate(involved_in) if set(fact.args) <= names), default=-1
+        )
+        late_goals.setdefault(last if last >= 0 else len(legs) - 1, set()).add(fact)
+    steps: list[PlannedStep] = []
+    subgoals: dict[str, frozenset[Fact]] = {}
     assignment: dict[str, str] = {}
     next_geophone = 1
-    for leg in legs:
+    base = start_pose
+    for index, leg in enumerate(legs):
+        start, end = place_object(leg.start), place_object(leg.end)
         if leg.end == LANDER:
-            batch = [
+            geophones = [
                 geophone_object(i)
                 for i in range(next_geophone, min(next_geophone + capacity, count + 1))
             ]
-            subgoal = {Fact("at_base", (ROVER, LANDER))}
-            subgoal |= {Fact("in_rack", (g, ROVER)) for g in batch}
-            geophones = batch
+            subgoal = set()
+            for g in geophones:
+                subgoal |= registry.deployment.facts("refill_goal", r=ROVER, l=LANDER, g=g)
         else:
             geophone = geophone_object(next_geophone)
             assignment[leg.end] = geophone
             next_geophone += 1
-            subgoal = {Fact("deployed", (geophone, site_object(leg.end)))}
             geophones = [geophone]
-        start, end = place_object(leg.start), place_object(leg.end)
-        actions = leg_actions(registry, objects, start, end, geophones)
-        involved = {ROVER, LANDER, start, end, *geophones}
+            subgoal = goal_of_station(geophone, end)
+        subgoal |= late_goals.get(index, set())
+        involved = involved_in[index] | set(geophones)
+        actions = leg_actions(registry, objects, sorted({start, end, LANDER}), geophones)
         local = frozenset(
             fact
             for size in range(arity + 1)
@@ -162,31 +230,82 @@ def chain_templates(
             for fact in by_args.get(frozenset(key), ())
         )
         try:
-            part = breadth_first_plan(local, subgoal, actions)
-        except NoPlan as exc:
+            part = planner.plan(local, subgoal, actions, base)
+        except PlanningError as exc:
             raise PlanningError(f"leg {leg.start} → {leg.end}: {exc}") from None
-        for action in part:
-            for fact in action.delete:
+        for step in part:
+            for fact in step.action.delete:
                 by_args.get(frozenset(fact.args), set()).discard(fact)
-            for fact in action.add:
+            for fact in step.action.add:
                 by_args.setdefault(frozenset(fact.args), set()).add(fact)
+        base = base_after(part, base)
         steps.extend(part)
-    return steps, assignment
+        if leg.end != LANDER:
+            subgoals[leg.end] = frozenset(subgoal)
+    return steps, assignment, subgoals
 
 
-def plan_network(layout: Layout, registry: Registry) -> NetworkPlan:
-    """Return the plan for ``layout``; raise :class:`PlanningError` if it cannot be deployed."""
+def site_map(layout: Layout, terrain: Terrain, receivers: Sequence[PlacedReceiver]) -> SiteMap:
+    """Return the rover's map of the network's places: positions, retry points, the source
+    distance check, where the base may stand, and the controller's soil model at a point."""
+    planned = {site_object(r.name): r.planned for r in receivers}
+
+    @cache
+    def law_of(soil_name: str) -> TabulatedForce:
+        soils = (layout.soil, *(region.soil for region in layout.soil_regions))
+        soil = next(s for s in soils if s.name == soil_name)
+        return controller_law(soil.with_gravity(layout.gravity_m_s2))
+
+    return SiteMap(
+        places={LANDER: layout.lander} | {site_object(r.name): r.site for r in receivers},
+        soil_law_at=lambda x, y: law_of(layout.soil_at((x, y)).name),
+        alternatives={site_object(r.name): retry_sites(terrain, layout, r) for r in receivers},
+        distance_error=lambda site, xy: distance_error(layout, planned[site], xy),
+        can_stand=lambda x, y: can_stand(terrain, x, y),
+    )
+
+
+def plan_network(layout: Layout, registry: Registry, robot=None) -> NetworkPlan:
+    """Return the plan for ``layout``; raise :class:`PlanningError` if it cannot be deployed.
+
+    ``robot`` gives the kinematics (a robot runtime whose world is never stepped); by
+    default one is made for the layout's terrain and rack and closed afterwards.
+    """
+    from ..robot.runtime import Robot  # the planner needs PyBullet only for kinematics
+
     check_layout(layout)
     terrain = _terrain(layout)
     receivers = tuple(place_receiver(terrain, layout, r) for r in layout.receivers)
     graph = TraversabilityGraph(terrain)
     legs = graph.tour(layout.lander, [(r.name, r.site) for r in receivers], layout.rack_capacity)
-    sites = {r.name: r.site for r in receivers}
-    stops = [(leg.end, sites[leg.end]) for leg in legs if leg.end != LANDER]
-    headings = choose_headings(layout, terrain, stops)
-    objects, initial = symbolic_problem([r.name for r in receivers], layout.rack_capacity)
-    steps, assignment = chain_templates(registry, objects, initial, legs, layout.rack_capacity)
-    goal = frozenset(Fact("deployed", (assignment[r.name], site_object(r.name))) for r in receivers)
+    objects, initial = symbolic_problem(registry, [r.name for r in receivers], layout.rack_capacity)
+    network_goals = _check_goals(registry, layout, objects)
+    sites = site_map(layout, terrain, receivers)
+    settings = layout_settings(layout)
+    start = (layout.lander[0] - PARK_OFFSET_M, layout.lander[1], 0.0)
+    own_robot = robot is None
+    if own_robot:
+        robot = Robot.for_planning(
+            layout.gravity_m_s2,
+            lambda x, y: float(terrain.height(x, y)),
+            layout.rack_capacity,
+        )
+    try:
+        planner = StepPlanner(registry, robot, sites, settings)
+        steps, assignment, subgoals = chain_templates(
+            planner,
+            objects,
+            initial,
+            legs,
+            layout.rack_capacity,
+            start,
+            lambda g, s: station_goals(registry, layout, g, s),
+            network_goals,
+        )
+    finally:
+        if own_robot:
+            robot.close()
+    goal = set(network_goals).union(*subgoals.values())
     return NetworkPlan(
         layout,
         terrain,
@@ -194,8 +313,11 @@ def plan_network(layout: Layout, registry: Registry) -> NetworkPlan:
         tuple(legs),
         objects,
         initial,
-        goal,
+        frozenset(goal),
         tuple(steps),
         assignment,
-        {site_object(name): yaw for name, yaw in headings.items()},
+        sites,
+        start,
+        settings,
+        subgoals,
     )

@@ -24,6 +24,20 @@ from ..network.terrain import Terrain
 
 GRAPH_STEP_M = 1.0
 MAX_DRIVE_SLOPE_DEG = 20.0
+#: The rover's base keeps this far from a rock's edge where it stops to work, m.
+BASE_ROCK_CLEARANCE_M = 0.5
+#: And this far inside the terrain's edge, m.
+BASE_EDGE_MARGIN_M = 0.5
+
+
+def can_stand(terrain: Terrain, x: float, y: float) -> bool:
+    """Return whether the rover's base may stop at (x, y): on the terrain, drivable, clear
+    of rocks."""
+    return (
+        terrain.spec.contains((x, y), BASE_EDGE_MARGIN_M)
+        and float(terrain.slope_deg(x, y)) <= MAX_DRIVE_SLOPE_DEG
+        and float(terrain.rock_clearance_m(x, y)) > BASE_ROCK_CLEARANCE_M
+    )
 
 
 @dataclass(frozen=True)

@@ -4,79 +4,182 @@ A process model is a class with a ``Parameters`` dataclass (the template's
 ``process_model.parameters``, checked when the template loads), a ``MEASURES`` tuple naming
 what its execution senses (what postconditions may test), and two methods:
 
-* ``feasible(context, arguments) -> Feasibility`` — the geometric check the planner calls:
-  the poses it would use, or the reason it cannot;
-* ``execute(context, arguments) -> Outcome`` — drive the robot and report measurements.
+* ``feasible(situation) -> Feasibility`` — the geometric check. It is pure (it changes
+  nothing in the world) and the planner calls it for every step of every leg, on a robot
+  whose world is never stepped; the executor calls it again before the step runs. It returns
+  the ways the step can be done (:class:`Option`: the poses it will use, in the believed
+  world) or the reason it cannot.
+* ``execute(situation, option) -> Outcome`` — drive the robot through the chosen option's
+  poses and report measurements, and a typed result the steps after it may use.
 
-``arguments`` maps the template's parameter names to object names.
+A :class:`Situation` is everything a model may look at: the robot (kinematics, belief,
+perception), the map of the places, the step's arguments (template parameter -> object),
+the believed base pose the step starts from, the typed results of earlier steps, and the
+folder the run writes files to. ``Outcome.files`` lists the files a step wrote.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Hashable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from ..sim.scene import DeploymentScene
 from ..soil.tabulated import TabulatedForce
+
+if TYPE_CHECKING:  # the runtime needs PyBullet; loading templates must not
+    from ..robot.runtime import Robot
+
+XY = tuple[float, float]
+BasePose = tuple[float, float, float]
+R = TypeVar("R")
+
+
+@dataclass(frozen=True)
+class Option:
+    """One way to do a step.
+
+    ``poses`` are what the execution will use (believed world; ``base`` a base pose x, y,
+    yaw). ``key`` tells alternatives apart. ``avoid_on_retry`` marks an option a retry of
+    the same station should not repeat (a spot where the spike stopped short).
+    ``predicted`` is the typed result the step is expected to give, handed at plan time to
+    the steps after it.
+    """
+
+    poses: Mapping[str, Any] = field(default_factory=dict)
+    key: Hashable = None
+    avoid_on_retry: bool = False
+    predicted: Any = None
 
 
 @dataclass(frozen=True)
 class Feasibility:
-    """Whether a step can be done here, with the poses it would use or why not."""
+    """The options a step can be done with, best first, or why it cannot be done."""
 
-    ok: bool
+    options: tuple[Option, ...] = ()
     reason: str = ""
-    poses: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """Return whether the step can be done at all."""
+        return bool(self.options)
+
+    @classmethod
+    def one(cls, **poses: Any) -> Feasibility:
+        """Return a single option with these poses."""
+        return cls((Option(poses),))
+
+    @classmethod
+    def no(cls, reason: str) -> Feasibility:
+        """Return that the step cannot be done, and why."""
+        return cls((), reason)
 
 
 @dataclass(frozen=True)
 class Outcome:
-    """What an execution measured (SI, unit in each name), a one-line account, and time
-    series sampled during it (``time_s`` and signals of the same length) for recording."""
+    """What an execution measured (SI, unit in each name), a one-line account, time series
+    sampled during it (``time_s`` and signals of the same length) for recording, and a typed
+    result for the steps after it."""
 
     measurements: Mapping[str, float]
     message: str = ""
     series: Mapping[str, Any] = field(default_factory=dict)
+    result: Any = None
+    files: tuple[str, ...] = ()
 
 
-@dataclass
-class ExecutionContext:
-    """The world the process models act in: the scene, where things are, the soil model."""
+# -- typed results handed from step to step ------------------------------------------------
+@dataclass(frozen=True)
+class Realigned:
+    """The flange orientation that holds geophone ``subject``'s spike along the vertical."""
 
-    scene: DeploymentScene
-    locations: dict[str, tuple[float, float]]
-    feed_forward_at: Callable[[float, float], TabulatedForce]
-    reach_m: float = 0.55
-    #: Odometry error per metre driven (1 σ per horizontal axis, dimensionless).
-    odometry_drift: float = 0.0
-    at: dict[str, str] = field(default_factory=dict)  # rover -> location it stands at
-    #: The flange orientation that holds each geophone's spike along the normal (realigned).
-    aligned_orientation: dict[str, np.ndarray] = field(default_factory=dict)
-    #: Planned approach heading for a location (rad), from the planner's feasibility check.
-    headings: dict[str, float] = field(default_factory=dict)
-    #: The surface height the spike's tip found at each site by touching it, m.
-    touched_surface_z: dict[str, float] = field(default_factory=dict)
+    subject: str
+    orientation: np.ndarray = field(compare=False)
+
+
+@dataclass(frozen=True)
+class Touched:
+    """Where the spike tip found the surface at site ``subject``: x, y and height, m."""
+
+    subject: str
+    xy: XY
+    surface_z: float
+
+
+@dataclass(frozen=True)
+class Given:
+    """The typed results of earlier steps, newest last."""
+
+    results: tuple[Any, ...] = ()
+
+    def latest(self, kind: type[R], subject: str) -> R | None:
+        """Return the newest result of ``kind`` about ``subject``, or None."""
+        return next(
+            (r for r in reversed(self.results) if isinstance(r, kind) and r.subject == subject),
+            None,
+        )
+
+    def plus(self, result: Any) -> Given:
+        """Return these results with one more (None adds nothing)."""
+        return self if result is None else Given((*self.results, result))
+
+
+def no_distance_error(site: str, xy: XY) -> float:
+    """Return 0: a site measured against no sources."""
+    return 0.0
+
+
+@dataclass(frozen=True)
+class SiteMap:
+    """What the rover knows of the places it works at, in its believed world.
+
+    ``places`` maps location objects to x, y (m); ``alternatives`` lists, per site, other
+    points it may move to within the layout's distance tolerance (nearest first);
+    ``distance_error(site, xy)`` is the largest change of a source-receiver distance if the
+    site's geophone stood at ``xy`` (m); ``can_stand(x, y)`` says whether the rover's base
+    may stop there (drivable ground, clear of rocks); ``soil_law_at(x, y)`` is the
+    controller's soil model there.
+    """
+
+    places: Mapping[str, XY]
+    soil_law_at: Callable[[float, float], TabulatedForce]
+    alternatives: Mapping[str, tuple[XY, ...]] = field(default_factory=dict)
+    distance_error: Callable[[str, XY], float] = no_distance_error
+    can_stand: Callable[[float, float], bool] = lambda x, y: True
+
+
+@dataclass(frozen=True)
+class Situation:
+    """Everything a process model may look at for one step."""
+
+    robot: Robot
+    sites: SiteMap
+    arguments: Mapping[str, str]
+    base_pose: BasePose
+    given: Given = field(default_factory=Given)
+    #: Where a step may write files (camera images); None when the run keeps none.
+    output_dir: Path | None = None
+
+    def point(self, xy: XY) -> np.ndarray:
+        """Return the surface point under ``xy`` in the rover's map, m."""
+        return np.array([xy[0], xy[1], self.robot.height_at(*xy)])
 
     def site_point(self, name: str) -> np.ndarray:
-        """Return a location's point on the surface (m), from the rover's terrain map."""
-        x, y = self.locations[name]
-        return np.array([x, y, self.scene.height_at(x, y)])
+        """Return a location's point on the surface (m), from the rover's map."""
+        return self.point(self.sites.places[name])
 
-    def base_pose_for(self, location: str) -> tuple[float, float, float]:
-        """Return the rover pose (x, y, yaw) from which the arm works on ``location``.
+    def reach(self, position: np.ndarray, orientation: np.ndarray, point=None) -> bool:
+        """Return whether the arm reaches a pose from this step's base pose."""
+        return self.robot.reach(position, orientation, point, self.base_pose) is not None
 
-        The rover takes the planned heading, or faces the location from where it stands,
-        and stops ``reach_m`` short.
-        """
-        tx, ty = self.locations[location]
-        x, y, yaw = self.scene.base_pose
-        x, y, _ = self.scene.to_belief(np.array([x, y, 0.0]))
-        if location in self.headings:
-            yaw = self.headings[location]
-        elif math.hypot(tx - x, ty - y) > 1e-6:
-            yaw = math.atan2(ty - y, tx - x)
-        return tx - self.reach_m * math.cos(yaw), ty - self.reach_m * math.sin(yaw), yaw
+    def down(self) -> np.ndarray:
+        """Return the flange-down orientation at this step's base heading."""
+        return self.robot.down(self.base_pose[2])
+
+
+def unreachable(position: np.ndarray) -> str:
+    """Return the reason for a pose out of the arm's reach."""
+    where = ", ".join(f"{v:.3f}" for v in position)
+    return f"the arm cannot reach ({where}) m from this base pose"

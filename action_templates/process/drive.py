@@ -1,23 +1,25 @@
 """``drive_to``: move the rover to a base pose from which its arm reaches a location.
 
-The base is moved kinematically along a straight line (no wheel-soil simulation): the pose
-is set, the arm folded. The lander is approached like a site, so the rack can be refilled.
+The base is moved kinematically (no wheel-soil simulation): the arm folds, the pose is set,
+and the odometry gains its drift. The options are base poses ``reach_m`` short of the
+location, facing it: first along the way from where the rover stands, then turned by 30°
+steps either way up to a half turn, each only where the base may stand (drivable ground
+clear of rocks, in the map). The lander is approached like a site.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
-import numpy as np
+from .base import Feasibility, Option, Outcome, Situation
 
-from ..sim.scene import STOW_POSTURE
-from .base import ExecutionContext, Feasibility, Outcome
+#: Approach headings tried, degrees from the straight way in.
+HEADING_OFFSETS_DEG = (0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180)
 
 
 class DriveTo:
-    """Drive to the base pose of the ``to`` location."""
+    """Drive to a base pose facing the ``to`` location."""
 
     @dataclass(frozen=True)
     class Parameters:
@@ -34,35 +36,38 @@ class DriveTo:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Return the base pose; any location in the scene is reachable on flat ground."""
-        if arguments["to"] not in context.locations:
-            return Feasibility(False, f"unknown location {arguments['to']!r}")
-        context.reach_m = self.parameters.reach_m
-        return Feasibility(True, poses={"base": context.base_pose_for(arguments["to"])})
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Return the base poses facing the location that the base may stand on."""
+        to = situation.arguments["to"]
+        if to not in situation.sites.places:
+            return Feasibility.no(f"unknown location {to!r}")
+        tx, ty = situation.sites.places[to]
+        x, y, yaw = situation.base_pose
+        approach = math.atan2(ty - y, tx - x) if math.hypot(tx - x, ty - y) > 1e-6 else yaw
+        reach = self.parameters.reach_m
+        options = []
+        for offset in HEADING_OFFSETS_DEG:
+            heading = approach + math.radians(offset)
+            base = (tx - reach * math.cos(heading), ty - reach * math.sin(heading), heading)
+            if situation.sites.can_stand(base[0], base[1]):
+                options.append(Option({"base": base}, key=offset))
+        if not options:
+            return Feasibility.no(f"no base pose around {to} is drivable and clear of rocks")
+        return Feasibility(tuple(options))
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
-        """Fold the arm, set the base pose, report the distance driven."""
-        scene = context.scene
-        x0, y0, _ = scene.to_belief(np.array([*scene.base_pose[:2], 0.0]))
-        context.reach_m = self.parameters.reach_m
-        x, y, yaw = context.base_pose_for(arguments["to"])
-        scene.move_joints(STOW_POSTURE)
-        driven = math.hypot(x - x0, y - y0)
-        drift = scene.rng.normal(0.0, context.odometry_drift * driven, 2)
-        scene.odometry_error += np.array([drift[0], drift[1], 0.0])
-        true = scene.to_truth(np.array([x, y, 0.0]))
-        scene.set_base_pose(float(true[0]), float(true[1]), yaw)
-        scene.idle(0.1)
-        context.at[arguments["r"]] = arguments["to"]
-        believed = scene.to_belief(np.array([*scene.base_pose[:2], 0.0]))
+    def execute(self, situation: Situation, option: Option) -> Outcome:
+        """Drive to the option's base pose; report where the rover believes it stopped."""
+        robot = situation.robot
+        x, y, yaw = option.poses["base"]
+        driven = robot.drive(x, y, yaw)
+        bx, by, byaw = robot.base_pose
         return Outcome(
             {
-                "base_error_m": math.hypot(believed[0] - x, believed[1] - y),
+                "base_error_m": math.hypot(bx - x, by - y),
                 "distance_m": driven,
-                "base_x_m": float(believed[0]),
-                "base_y_m": float(believed[1]),
-                "base_yaw_rad": float(yaw),
+                "base_x_m": bx,
+                "base_y_m": by,
+                "base_yaw_rad": byaw,
             },
-            f"drove {driven:.2f} m to {arguments['to']}",
+            f"drove {driven:.2f} m to {situation.arguments['to']}",
         )

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..sim.geophone import GeophoneGeometry
-from .base import ExecutionContext, Feasibility, Outcome
-from .motion import line, move_to, reach
+from ..robot.frames import FACE
+from .base import Feasibility, Option, Outcome, Situation, unreachable
 
 
 class GraspGeophone:
@@ -31,28 +29,30 @@ class GraspGeophone:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def _face(self, context: ExecutionContext, name: str) -> np.ndarray:
-        position, _ = context.scene.geophones[name].pose()
-        face = position + np.array([0.0, 0.0, GeophoneGeometry().dock_face_z])
-        return context.scene.to_belief(face)
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Check that the flange reaches above every rack slot (the rack rides on the rover,
+        so this holds from any base pose)."""
+        lift = np.array([0.0, 0.0, self.parameters.approach_m])
+        robot, down = situation.robot, situation.down()
+        for face in robot.rack_faces(situation.base_pose):
+            if not situation.reach(face + lift, down, FACE):
+                return Feasibility.no(unreachable(face + lift))
+        return Feasibility((Option(),))
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Check that the arm reaches above the geophone's slot."""
-        name = arguments["g"]
-        if name not in context.scene.rack:
-            return Feasibility(False, f"{name} is not in the rack")
-        above = self._face(context, name) + np.array([0.0, 0.0, self.parameters.approach_m])
-        return reach(context.scene, above, context.scene.down())
-
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Grasp the geophone and lift it clear of the rack."""
-        scene, name, p = context.scene, arguments["g"], self.parameters
-        face = self._face(context, name)
+        robot, name, p = situation.robot, situation.arguments["g"], self.parameters
+        if name not in robot.scene.rack:
+            return Outcome({"held": 0.0}, f"{name} is not in the rack")
+        face = robot.slot_face(name)
+        down = robot.down()
         lift = np.array([0.0, 0.0, p.approach_m])
-        if not move_to(scene, face + lift, scene.down()):
+        if not robot.move_to(face + lift, down):
             return Outcome({"held": 0.0}, "the slot is out of reach")
-        line(scene, face, scene.down(), p.speed_m_s)
-        scene.grasp(name)
-        line(scene, scene.robot_state().position + 2 * lift, scene.down(), p.speed_m_s)
-        held = scene.held is not None and scene.geophones[name].docked
-        return Outcome({"held": float(held)}, f"took {name} from the rack ({scene.end_effector})")
+        robot.line(face, down, p.speed_m_s)
+        robot.grasp(name)
+        robot.line(robot.robot_state().position + 2 * lift, down, p.speed_m_s)
+        held = robot.held is not None and robot.scene.geophones[name].docked
+        return Outcome(
+            {"held": float(held)}, f"took {name} from the rack ({robot.scene.end_effector})"
+        )

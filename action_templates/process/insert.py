@@ -2,20 +2,33 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import control
+from ..bodies import GeophoneGeometry
 from ..control.factory import make_controller
-from ..sim.geophone import GeophoneGeometry
-from .base import ExecutionContext, Feasibility, Outcome
-from .motion import line, reach
+from ..robot.frames import NOMINAL_TIP
+from .base import Feasibility, Option, Outcome, Realigned, Situation, Touched, unreachable
+
+SERIES = (
+    "time_s",
+    "desired_depth_m",
+    "measured_depth_m",
+    "true_depth_m",
+    "soil_force_n",
+    "feed_forward_n",
+)
 
 
 class Insert:
-    """A straight line down to full spike depth with the chosen controller, then hold."""
+    """A straight line down to full spike depth with the chosen controller, then hold.
+
+    The depth is measured from the surface the tip touched (:class:`Touched`, from the step
+    that placed it) by the arm's kinematics; ``distance_error_m`` is how far the as-built
+    source-receiver distances then are from the planned ones.
+    """
 
     @dataclass(frozen=True)
     class Parameters:
@@ -41,68 +54,60 @@ class Insert:
         "tip_x_m",
         "tip_y_m",
         "tip_z_m",
+        "distance_error_m",
     )
 
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def _bottom(self, context: ExecutionContext, site: str) -> np.ndarray:
-        depth = GeophoneGeometry().spike_length_m
-        surface = context.site_point(site)
-        surface[2] = context.touched_surface_z.get(site, surface[2])
-        return surface - np.array([0.0, 0.0, depth])
+    @staticmethod
+    def _surface(situation: Situation) -> np.ndarray:
+        site = situation.arguments["s"]
+        touched = situation.given.latest(Touched, site)
+        if touched is None:
+            return situation.site_point(site)
+        return np.array([*touched.xy, touched.surface_z])
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
+    def feasible(self, situation: Situation) -> Feasibility:
         """Check that the arm reaches the tip's full-depth pose."""
-        orientation = context.aligned_orientation.get(arguments["g"], context.scene.down())
-        return reach(context.scene, self._bottom(context, arguments["s"]), orientation)
+        bottom = self._surface(situation) - np.array([0.0, 0.0, GeophoneGeometry().spike_length_m])
+        if not situation.reach(bottom, situation.down(), NOMINAL_TIP):
+            return Feasibility.no(unreachable(bottom))
+        return Feasibility((Option({"bottom": bottom}),))
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Insert, then report the depth measured by the arm and the plant's truth."""
-        scene, p, name = context.scene, self.parameters, arguments["g"]
-        orientation = context.aligned_orientation.get(name, scene.down())
-        state = scene.robot_state()
-        site = context.site_point(arguments["s"])
-        site[2] = context.touched_surface_z.get(arguments["s"], site[2])
-        law = context.feed_forward_at(site[0], site[1])
-        controller = make_controller(p.controller, state.q, law, site[2])
-        plant = scene.plants.get(name) or scene.start_soil(name)
+        robot, p = situation.robot, self.parameters
+        name, site_name = situation.arguments["g"], situation.arguments["s"]
+        aligned = situation.given.latest(Realigned, name)
+        orientation = aligned.orientation if aligned is not None else robot.down()
+        surface = self._surface(situation)
+        full = GeophoneGeometry().spike_length_m
+        bottom = surface - np.array([0.0, 0.0, full])
+        law = situation.sites.soil_law_at(surface[0], surface[1])
+        controller = make_controller(p.controller, robot.robot_state().q, law, surface[2])
+        plant = robot.scene.plants.get(name) or robot.scene.start_soil(name)
         samples: list[tuple[float, ...]] = []
-        start = scene.time_s
+        start = robot.time_s
 
         def watch(t, state, output, target) -> None:
             samples.append(
                 (
-                    scene.time_s - start,
-                    site[2] - target.position[2],
-                    site[2] - state.position[2],
+                    robot.time_s - start,
+                    surface[2] - target.position[2],
+                    surface[2] - state.position[2],
                     plant.depth_m,
                     plant.state.vertical_force_n,
                     -output.feed_forward_z,
                 )
             )
 
-        line(
-            scene,
-            self._bottom(context, arguments["s"]),
-            orientation,
-            p.velocity_mm_s / 1000.0,
-            controller,
-            settle_s=p.hold_s,
-            on_step=watch,
+        robot.line(
+            bottom, orientation, p.velocity_mm_s / 1000.0, controller, p.hold_s, on_step=watch
         )
-        tip = scene.robot_state().position
-        depth = site[2] - tip[2]
-        full = GeophoneGeometry().spike_length_m
+        tip = robot.robot_state().position
+        depth = surface[2] - tip[2]
         series = np.array(samples)
-        names = (
-            "time_s",
-            "desired_depth_m",
-            "measured_depth_m",
-            "true_depth_m",
-            "soil_force_n",
-            "feed_forward_n",
-        )
         return Outcome(
             {
                 "depth_mm": 1000 * depth,
@@ -112,7 +117,10 @@ class Insert:
                 "tip_x_m": float(tip[0]),
                 "tip_y_m": float(tip[1]),
                 "tip_z_m": float(tip[2]),
+                "distance_error_m": situation.sites.distance_error(
+                    site_name, (float(tip[0]), float(tip[1]))
+                ),
             },
             f"inserted to {1000 * depth:.1f} mm with {p.controller}",
-            {n: series[:, i] for i, n in enumerate(names)} if len(series) else {},
+            {n: series[:, i] for i, n in enumerate(SERIES)} if len(series) else {},
         )

@@ -3,27 +3,31 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from .base import ExecutionContext, Feasibility, Outcome
-from .motion import line, reach
+from ..robot.frames import NOMINAL_TIP
+from .base import Feasibility, Option, Outcome, Realigned, Situation, Touched, unreachable
 
 
 class Place:
-    """A slow line down from the hover pose until the tip touches the surface.
+    """A slow line down from above the site until the tip touches the surface.
 
     Touching is a vertical force above ``contact_force_n`` at the docking interface's sensor;
     the tip has then entered by the depth at which the soil model gives that force, so the
     surface is found that much above it; the insertion measures its depth from there. The
     search goes ``search_depth_m`` below the map's height.
+
+    The options are the site itself and then the points it may move to within the layout's
+    distance tolerance, nearest first: a retry after a stone stopped the spike, or after a
+    geophone tilted, goes to the next of them.
     """
 
     @dataclass(frozen=True)
     class Parameters:
-        """Descent speed (m/s) and how far from the site the tip may land (mm)."""
+        """Descent speed (m/s), how far from the site the tip may land (mm), the contact
+        force that counts as touching (N) and how far below the map to feel (m)."""
 
         speed_m_s: float = 0.02
         site_tolerance_mm: float = 10.0
@@ -31,45 +35,54 @@ class Place:
         search_depth_m: float = 0.05
 
         def __post_init__(self) -> None:
-            if self.speed_m_s <= 0 or self.site_tolerance_mm <= 0:
-                raise ValueError("speed_m_s and site_tolerance_mm must be positive")
+            if min(self.speed_m_s, self.site_tolerance_mm, self.contact_force_n) <= 0:
+                raise ValueError("speed_m_s, site_tolerance_mm and contact_force_n must be > 0")
+            if self.search_depth_m <= 0:
+                raise ValueError("search_depth_m must be positive")
 
     MEASURES = ("site_error_mm", "tip_height_mm", "true_site_error_mm")
 
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Check that the tip can reach the surface at the site."""
-        orientation = context.aligned_orientation.get(arguments["g"], context.scene.down())
-        return reach(context.scene, context.site_point(arguments["s"]), orientation)
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Return the surface points at and around the site the tip can reach."""
+        site = situation.arguments["s"]
+        candidates = (situation.sites.places[site], *situation.sites.alternatives.get(site, ()))
+        options, reason = [], ""
+        for xy in candidates:
+            point = situation.point(xy)
+            probe = point - np.array([0.0, 0.0, self.parameters.search_depth_m])
+            if situation.reach(point, situation.down(), NOMINAL_TIP) and situation.reach(
+                probe, situation.down(), NOMINAL_TIP
+            ):
+                predicted = Touched(site, xy, float(point[2]))
+                key = (round(xy[0], 4), round(xy[1], 4))
+                options.append(
+                    Option({"surface": point}, key, avoid_on_retry=True, predicted=predicted)
+                )
+            elif not reason:
+                reason = unreachable(point)
+        return Feasibility(tuple(options), reason)
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Lower the tip onto the surface; report where it touched by the arm's kinematics."""
-        scene, name = context.scene, arguments["g"]
-        site = context.site_point(arguments["s"])
-        orientation = context.aligned_orientation.get(name, scene.down())
-        scene.start_soil(name)
-        p = self.parameters
+        robot, p = situation.robot, self.parameters
+        name, site_name = situation.arguments["g"], situation.arguments["s"]
+        site = np.asarray(option.poses["surface"], dtype=float)
+        aligned = situation.given.latest(Realigned, name)
+        orientation = aligned.orientation if aligned is not None else robot.down()
+        robot.scene.start_soil(name)
         # Feel for the surface: the map's height may be off where odometry has drifted.
         probe = site - np.array([0.0, 0.0, p.search_depth_m])
-        touched = not line(
-            scene,
+        touched = not robot.line(
             probe,
             orientation,
             p.speed_m_s,
-            stop_when=lambda state: scene.sensed_force_z() > p.contact_force_n,
+            stop_when=lambda state: robot.sensed_force_z() > p.contact_force_n,
         )
-        tip = scene.robot_state().position
-        if touched:
-            # The tip is already a little way in when the force is felt: the soil model
-            # says how far, and the surface is that much above the tip.
-            law = context.feed_forward_at(site[0], site[1])
-            entered = law.depth_at(p.contact_force_n)
-            surface = float(tip[2]) + entered
-            context.touched_surface_z[arguments["s"]] = surface
-            site = np.array([site[0], site[1], surface])
-        else:
+        tip = robot.robot_state().position
+        if not touched:
             return Outcome(
                 {
                     "site_error_mm": 0.0,
@@ -78,14 +91,19 @@ class Place:
                 },
                 f"no surface found within {1000 * p.search_depth_m:.0f} mm below the map",
             )
-        true_tip = scene.geophones[name].tip()
+        # The tip is already a little way in when the force is felt: the soil model says
+        # how far, and the surface is that much above the tip.
+        law = situation.sites.soil_law_at(site[0], site[1])
+        surface = float(tip[2]) + law.depth_at(p.contact_force_n)
+        true_tip = robot.scene.geophones[name].tip()  # the truth, odometry error and all
         error_mm = 1000 * math.hypot(tip[0] - site[0], tip[1] - site[1])
         return Outcome(
             {
                 "site_error_mm": error_mm,
-                "tip_height_mm": 1000 * abs(tip[2] - site[2]),
+                "tip_height_mm": 1000 * abs(tip[2] - surface),
                 "true_site_error_mm": 1000
                 * math.hypot(true_tip[0] - site[0], true_tip[1] - site[1]),
             },
             f"tip on the surface {error_mm:.1f} mm from the site",
+            result=Touched(site_name, (float(site[0]), float(site[1])), surface),
         )

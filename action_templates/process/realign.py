@@ -1,18 +1,17 @@
-"""``imu_realign``: over the site, read the held geophone's IMU and align its spike with
-the surface normal below (the flat ground's normal is vertical)."""
+"""``imu_realign``: over the site, read the held geophone's IMU and align its spike with the
+vertical (the direction a geophone must stand in; on flat ground also the surface normal)."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from .base import ExecutionContext, Feasibility, Outcome
-from .motion import move_to, reach
+from ..robot.frames import NOMINAL_TIP
+from .base import Feasibility, Option, Outcome, Realigned, Situation, unreachable
 
-NORMAL = np.array([0.0, 0.0, 1.0])
+UP = np.array([0.0, 0.0, 1.0])
 
 
 def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
@@ -40,32 +39,34 @@ class ImuRealign:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
+    def feasible(self, situation: Situation) -> Feasibility:
         """Check that the arm reaches the hover pose over the site."""
-        hover = context.site_point(arguments["s"]) + NORMAL * self.parameters.hover_m
-        return reach(context.scene, hover, context.scene.down())
+        hover = situation.site_point(situation.arguments["s"]) + UP * self.parameters.hover_m
+        if not situation.reach(hover, situation.down(), NOMINAL_TIP):
+            return Feasibility.no(unreachable(hover))
+        return Feasibility((Option({"hover": hover}),))
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Hover, measure, correct, measure again."""
-        scene, p = context.scene, self.parameters
-        hover = context.site_point(arguments["s"]) + NORMAL * p.hover_m
-        if not move_to(scene, hover, scene.down()):
+        robot, p, name = situation.robot, self.parameters, situation.arguments["g"]
+        hover = option.poses["hover"]
+        if not robot.move_to(hover, robot.down()):
             return Outcome({"misalignment_deg": 180.0}, "the hover pose is out of reach")
-        scene.idle(0.3)
-        scene.held.spike_in_flange = scene.estimate_spike_in_flange(p.samples)
-        before = scene.spike_direction_world()
-        orientation = scene.realign_target(before, -NORMAL)
-        move_to(scene, hover, orientation)
-        scene.idle(0.3)
-        scene.held.spike_in_flange = scene.estimate_spike_in_flange(p.samples)
-        after = scene.spike_direction_world()
-        truth = -scene.geophones[arguments["g"]].axis()
-        context.aligned_orientation[arguments["g"]] = orientation
+        robot.idle(0.3)
+        robot.estimate_spike_in_flange(p.samples)
+        before = robot.spike_direction_world()
+        orientation = robot.realign_target(before, -UP)
+        robot.move_to(hover, orientation)
+        robot.idle(0.3)
+        robot.estimate_spike_in_flange(p.samples)
+        after = robot.spike_direction_world()
+        truth = -robot.scene.geophones[name].axis()
         return Outcome(
             {
-                "misalignment_deg": angle_deg(after, -NORMAL),
-                "correction_deg": angle_deg(before, -NORMAL),
-                "true_misalignment_deg": angle_deg(truth, -NORMAL),
+                "misalignment_deg": angle_deg(after, -UP),
+                "correction_deg": angle_deg(before, -UP),
+                "true_misalignment_deg": angle_deg(truth, -UP),
             },
-            f"turned the spike by {angle_deg(before, -NORMAL):.2f}°",
+            f"turned the spike by {angle_deg(before, -UP):.2f}°",
+            result=Realigned(name, orientation),
         )

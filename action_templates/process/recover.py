@@ -1,32 +1,31 @@
 """Recoveries: take back a geophone that tilted, pull out a spike that stopped short.
 
-The rover finds a released geophone by its cameras (here: the simulator's pose, seen in the
-rover's believed frame) and approaches its docking face along the geophone's own axis, so
-the docking interface seats it as usual; the IMU realignment that follows straightens it.
+The rover finds a released geophone by its cameras (:meth:`Robot.sight_geophone`) and
+approaches its docking face along the geophone's own axis, so the docking interface seats it
+as usual; the IMU realignment that follows straightens it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.geometry import quat_multiply
-from ..sim.geophone import GeophoneGeometry
-from ..sim.scene import rotation_between
-from .base import ExecutionContext, Feasibility, Outcome
-from .motion import line, move_to, reach
+from ..control.geometry import quat_multiply, rotation_between
+from ..robot.frames import FACE
+from .base import Feasibility, Option, Outcome, Situation, unreachable
+
+UP = np.array([0.0, 0.0, 1.0])
 
 
-def _lift(context: ExecutionContext, name: str, lift_m: float) -> float:
+def _lift(situation: Situation, lift_m: float) -> float:
     """Stop the soil acting, lift the held spike straight up; return the tip's clearance."""
-    scene = context.scene
-    scene.plants.pop(name, None)
-    state = scene.robot_state()
-    line(scene, state.position + np.array([0.0, 0.0, lift_m]), state.orientation, 0.05)
-    tip = scene.geophones[name].tip()
-    return float(tip[2] - scene.height_at(tip[0], tip[1]))
+    robot, name = situation.robot, situation.arguments["g"]
+    robot.scene.stop_soil(name)
+    state = robot.robot_state()
+    robot.line(state.position + UP * lift_m, state.orientation, 0.05)
+    tip = robot.to_belief(robot.scene.geophones[name].tip())
+    return float(tip[2] - robot.height_at(tip[0], tip[1]))
 
 
 class Reseat:
@@ -48,28 +47,27 @@ class Reseat:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def _approach(self, context: ExecutionContext, name: str):
-        geophone = context.scene.geophones[name]
-        axis = geophone.axis()  # tip to housing
-        face = context.scene.to_belief(geophone.point(GeophoneGeometry().dock_face_z))
-        turn = rotation_between(np.array([0.0, 0.0, 1.0]), axis)
-        orientation = quat_multiply(turn, context.scene.down())
-        return face, face + axis * self.parameters.approach_m, orientation
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Check that the arm reaches above the geophone's docking face, along its axis."""
+        name = situation.arguments["g"]
+        if name not in situation.robot.scene.geophones:
+            return Feasibility.no(f"{name} is not in sight")
+        face, axis = situation.robot.sight_geophone(name)
+        orientation = quat_multiply(rotation_between(UP, axis), situation.down())
+        above = face + axis * self.parameters.approach_m
+        if not situation.reach(above, orientation, FACE):
+            return Feasibility.no(unreachable(above))
+        return Feasibility((Option({"face": face, "above": above, "orientation": orientation}),))
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Check that the arm reaches above the geophone's docking face."""
-        _, above, orientation = self._approach(context, arguments["g"])
-        return reach(context.scene, above, orientation)
-
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Approach, dock, pull out."""
-        scene, name = context.scene, arguments["g"]
-        face, above, orientation = self._approach(context, name)
-        if not move_to(scene, above, orientation):
+        robot, name = situation.robot, situation.arguments["g"]
+        orientation = option.poses["orientation"]
+        if not robot.move_to(option.poses["above"], orientation):
             return Outcome({"held": 0.0, "clear_mm": 0.0}, "cannot reach the geophone")
-        line(scene, face, orientation, 0.03)
-        scene.grasp(name)
-        clear = _lift(context, name, self.parameters.lift_m)
+        robot.line(option.poses["face"], orientation, 0.03)
+        robot.grasp(name)
+        clear = _lift(situation, self.parameters.lift_m)
         return Outcome({"held": 1.0, "clear_mm": 1000 * clear}, f"pulled {name} out to re-seat it")
 
 
@@ -91,14 +89,11 @@ class Withdraw:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Withdrawing is possible while holding."""
-        held = context.scene.held
-        if held is None or held.name != arguments["g"]:
-            return Feasibility(False, f"{arguments['g']} is not held")
-        return Feasibility(True)
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Withdrawing needs no pose: the lift is straight up from where the spike is."""
+        return Feasibility((Option(),))
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Lift the spike clear of the soil."""
-        clear = _lift(context, arguments["g"], self.parameters.lift_m)
-        return Outcome({"clear_mm": 1000 * clear}, f"withdrew {arguments['g']}")
+        clear = _lift(situation, self.parameters.lift_m)
+        return Outcome({"clear_mm": 1000 * clear}, f"withdrew {situation.arguments['g']}")

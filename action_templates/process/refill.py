@@ -1,16 +1,16 @@
 """``refill_rack``: at the lander, a stored geophone goes into a free slot of the rack.
 
 The loading itself is not simulated (the lander's own mechanism, or a person in a
-laboratory, puts it there): the geophone appears upright in the free slot. The geometric
-check is the one that matters to the planner: the rack must have a free slot.
+laboratory, puts it there): the geophone appears upright in the free slot. Whether a slot is
+free is the symbolic state's business (the rack's capacity is in the plan); the execution
+measures whether it really was.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .base import ExecutionContext, Feasibility, Outcome
+from .base import Feasibility, Option, Outcome, Situation
 
 
 class RefillRack:
@@ -25,16 +25,13 @@ class RefillRack:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Return whether the rack has a free slot."""
-        slot = context.scene.free_slot()
-        if slot is None:
-            return Feasibility(False, "the rack is full")
-        return Feasibility(True, poses={"slot": slot})
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Loading needs no pose: the lander's mechanism does it."""
+        return Feasibility((Option(),))
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Load the geophone."""
-        slot = context.scene.load_into_rack(arguments["g"])
+        slot = situation.robot.scene.load_into_rack(situation.arguments["g"])
         return Outcome(
-            {"loaded": float(slot is not None)}, f"loaded {arguments['g']} in slot {slot}"
+            {"loaded": float(slot is not None)}, f"loaded {situation.arguments['g']} in slot {slot}"
         )

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
-import numpy as np
-
-from .base import ExecutionContext, Feasibility, Outcome
-from .motion import line
+from .base import Feasibility, Option, Outcome, Situation
 
 
 class ReleaseAndCheckTilt:
@@ -31,22 +27,17 @@ class ReleaseAndCheckTilt:
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
 
-    def feasible(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Feasibility:
-        """Releasing is always possible while holding."""
-        if context.scene.held is None or context.scene.held.name != arguments["g"]:
-            return Feasibility(False, f"{arguments['g']} is not held")
-        return Feasibility(True)
+    def feasible(self, situation: Situation) -> Feasibility:
+        """Releasing needs no pose of its own: the retreat is straight up from where it is."""
+        return Feasibility((Option(),))
 
-    def execute(self, context: ExecutionContext, arguments: Mapping[str, str]) -> Outcome:
+    def execute(self, situation: Situation, option: Option) -> Outcome:
         """Release and measure the tilt after settling."""
-        scene, p, name = context.scene, self.parameters, arguments["g"]
-        scene.release()
-        state = scene.robot_state()
-        line(scene, state.position + np.array([0.0, 0.0, p.retreat_m]), state.orientation, 0.1)
-        scene.idle(p.settle_s)
-        tilt = scene.imus[name].tilt_deg(p.samples)
-        truth = scene.geophones[name].tilt_deg()
+        robot, p = situation.robot, self.parameters
+        name = robot.release_and_retreat(p.retreat_m, p.settle_s)
+        tilt = robot.imu_tilt_deg(name, p.samples)
+        truth = robot.scene.geophones[name].tilt_deg()
         return Outcome(
             {"tilt_deg": tilt, "true_tilt_deg": truth},
-            f"released with {scene.end_effector}; IMU tilt {tilt:.2f}° (true {truth:.2f}°)",
+            f"released with {robot.scene.end_effector}; IMU tilt {tilt:.2f}° (true {truth:.2f}°)",
         )

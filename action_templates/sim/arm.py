@@ -17,8 +17,6 @@ from ..control.state import RobotState
 
 Vector = NDArray[np.float64]
 
-#: The flange (tool mounting face), m along link 7's z axis from its frame.
-FLANGE_OFFSET_M = 0.045
 #: A posture with the flange pointing down in front of the base, rad.
 READY_POSTURE = np.array([0.0, 0.55, 0.0, -1.55, 0.0, 1.05, 0.0])
 
@@ -71,10 +69,13 @@ class Arm:
         ]
         return np.array([i[8] for i in info]), np.array([i[9] for i in info])
 
-    def reset(self, q: Vector) -> None:
-        """Put the arm at joint angles ``q`` at rest."""
-        for j, angle in zip(self.joints, q, strict=True):
-            pybullet.resetJointState(self.body, j, float(angle), 0.0, physicsClientId=self.client)
+    def reset(self, q: Vector, dq: Vector | None = None) -> None:
+        """Put the arm at joint angles ``q`` (rad), at rest or moving at ``dq`` (rad/s)."""
+        rates = np.zeros(len(self.joints)) if dq is None else dq
+        for j, angle, rate in zip(self.joints, q, rates, strict=True):
+            pybullet.resetJointState(
+                self.body, j, float(angle), float(rate), physicsClientId=self.client
+            )
 
     def joint_state(self) -> tuple[Vector, Vector]:
         """Return joint angles (rad) and velocities (rad/s)."""

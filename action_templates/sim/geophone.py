@@ -2,33 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
+from ..bodies import FLANGE_OFFSET_M, GeophoneGeometry
 from ..paths import WORLDS_DIR
-from .arm import FLANGE_OFFSET_M, Arm
+from .arm import Arm
 
 Vector = NDArray[np.float64]
 
 GEOPHONE_URDF = WORLDS_DIR / "geophone.urdf"
-
-
-@dataclass(frozen=True)
-class GeophoneGeometry:
-    """Points of the geophone in its base (housing) frame, m; z up along the spike."""
-
-    dock_face_z: float = 0.030
-    spike_tip_z: float = -0.110
-    spike_length_m: float = 0.090
-    spike_diameter_m: float = 0.008
-
-    @property
-    def dock_to_tip_m(self) -> float:
-        """Return the distance from the docking face to the spike tip."""
-        return self.dock_face_z - self.spike_tip_z
 
 
 class Geophone:

@@ -7,6 +7,8 @@ from types import TracebackType
 import pybullet
 import pybullet_data
 
+from ..errors import ExecutionError
+
 #: Control and simulation rate of the arm, Hz (the LWR's torque loop runs at 1 kHz).
 RATE_HZ = 1000.0
 
@@ -23,8 +25,12 @@ class World:
         self.time_s = 0.0
 
     def step(self) -> None:
-        """Advance the simulation by one time step."""
-        pybullet.stepSimulation(physicsClientId=self.client)
+        """Advance the simulation by one time step; a fault of the simulator is an
+        :class:`ExecutionError`."""
+        try:
+            pybullet.stepSimulation(physicsClientId=self.client)
+        except pybullet.error as exc:
+            raise ExecutionError(f"the simulation failed: {exc}") from exc
         self.time_s += self.timestep_s
 
     def close(self) -> None:

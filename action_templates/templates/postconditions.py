@@ -2,7 +2,9 @@
 
 Written as ``measurement OP value`` (``tilt_deg <= tilt_limit_deg``) with OP one of
 ``<= >= < > ==``; the value is a number or the name of a process-model parameter or an
-object-class property, resolved when the template is loaded.
+object-class property, resolved when the template is loaded. A run's settings may give a
+named value anew (a layout's tilt tolerance sets ``tilt_limit_deg``): the check then uses
+the run's value.
 """
 
 from __future__ import annotations
@@ -24,16 +26,27 @@ _OPERATORS: dict[str, Callable[[float, float], bool]] = {
 
 @dataclass(frozen=True)
 class Postcondition:
-    """One check: ``measurement`` compared by ``op`` with ``limit``."""
+    """One check: ``measurement`` compared by ``op`` with ``limit`` (named ``limit_name``
+    when it was written as a name)."""
 
     measurement: str
     op: str
     limit: float
     text: str
+    limit_name: str | None = None
 
-    def holds(self, measurements: Mapping[str, float]) -> bool:
-        """Return whether the check passes for the measured values."""
-        return _OPERATORS[self.op](float(measurements[self.measurement]), self.limit)
+    def limit_in(self, settings: Mapping[str, object]) -> float:
+        """Return the limit under a run's settings."""
+        if self.limit_name is not None and self.limit_name in settings:
+            return float(settings[self.limit_name])  # type: ignore[arg-type]
+        return self.limit
+
+    def holds(
+        self, measurements: Mapping[str, float], settings: Mapping[str, object] | None = None
+    ) -> bool:
+        """Return whether the check passes for the measured values (under ``settings``)."""
+        limit = self.limit_in(settings or {})
+        return _OPERATORS[self.op](float(measurements[self.measurement]), limit)
 
 
 def parse_postcondition(text: str, names: Mapping[str, object]) -> Postcondition:
@@ -45,9 +58,11 @@ def parse_postcondition(text: str, names: Mapping[str, object]) -> Postcondition
     if match is None:
         raise ValueError(f"expected 'measurement <= value' (or >=, <, >, ==), got {text!r}")
     measurement, op, right = match.groups()
+    name = None
     try:
         limit = float(right)
     except ValueError:
+        name = right
         if right not in names:
             known = ", ".join(sorted(names)) or "none"
             raise ValueError(
@@ -57,4 +72,4 @@ def parse_postcondition(text: str, names: Mapping[str, object]) -> Postcondition
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f"{right!r} is {value!r}, not a number") from None
         limit = float(value)
-    return Postcondition(measurement, op, limit, text.strip())
+    return Postcondition(measurement, op, limit, text.strip(), name)

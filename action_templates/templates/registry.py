@@ -3,9 +3,11 @@
 A template folder holds YAML files of three kinds, told apart by their ``kind`` field:
 ``vocabulary`` (types and predicates), ``object_class`` (an object's properties and the
 template files it owns) and ``action_template``. The shipped folder is ``templates/``; a
-user's folders (``--templates DIR``) add to it: their object classes and vocabularies, and
-templates that name an existing class in ``object``. Templates are found through the
-objects of a world (:meth:`Registry.templates_for`), never through a global list.
+user's folders (``--templates DIR``) are loaded after it and add to it: their object classes
+and vocabularies, and templates that name an existing class in ``object``. A template file a
+class lists is loaded even if it lies outside every folder. A template with ``replaces:
+NAME`` takes the place of the loaded template ``NAME`` of the same class. Templates are found
+through the objects of a world (:meth:`Registry.templates_for`), never through a global list.
 
 Every mistake is an :class:`~action_templates.errors.InputError` naming the file, the line
 and the field.
@@ -32,6 +34,7 @@ from ..model.logic import (
 )
 from ..paths import PROJECT_ROOT
 from ..yamlio import Document, load_document, validate
+from .deployment import DeploymentProblem, deployment_problem
 from .postconditions import Postcondition, parse_postcondition
 
 TEMPLATES_DIR = PROJECT_ROOT / "templates"
@@ -51,7 +54,10 @@ class ObjectClass:
 
 @dataclass(frozen=True)
 class ActionTemplate:
-    """A loaded template: header, process model with its parameters, postconditions."""
+    """A loaded template: header, process model with its parameters, postconditions.
+
+    ``replaces`` is the name of the template it takes the place of, if any.
+    """
 
     header: TemplateHeader
     description: str
@@ -60,24 +66,43 @@ class ActionTemplate:
     model_parameters: Any
     postconditions: tuple[Postcondition, ...]
     path: Path
+    replaces: str | None = None
 
     @property
     def name(self) -> str:
         """Return the template's name."""
         return self.header.name
 
-    def process_model(self) -> Any:
-        """Return a new instance of the process model with this template's parameters."""
-        return self.model_class(self.model_parameters)
+    @property
+    def from_user_folder(self) -> bool:
+        """Return whether the template was loaded from outside the shipped ``templates/``."""
+        return not self.path.resolve().is_relative_to(TEMPLATES_DIR.resolve())
+
+    def process_model(self, settings: Mapping[str, Any] | None = None) -> Any:
+        """Return a new instance of the process model with this template's parameters.
+
+        A run's ``settings`` (a layout's ``controller``) set the parameter of that name of
+        every model that has one; the others keep the template's values.
+        """
+        names = {f.name for f in dataclasses.fields(self.model_parameters)}
+        chosen = {key: value for key, value in (settings or {}).items() if key in names}
+        parameters = dataclasses.replace(self.model_parameters, **chosen)
+        return self.model_class(parameters)
 
 
 @dataclass
 class Registry:
-    """Every vocabulary, object class and template that was loaded."""
+    """Every vocabulary, object class and template that was loaded.
+
+    ``replaced`` maps the name of each template loaded with ``replaces`` to the name of the
+    template it replaced (which is no longer in ``templates``).
+    """
 
     vocabulary: Vocabulary
     classes: dict[str, ObjectClass] = field(default_factory=dict)
     templates: dict[str, ActionTemplate] = field(default_factory=dict)
+    replaced: dict[str, str] = field(default_factory=dict)
+    deployment: DeploymentProblem = field(default_factory=DeploymentProblem)
 
     def templates_for(self, object_types: Iterable[str]) -> list[ActionTemplate]:
         """Return the templates owned by the classes of the given objects' types."""
@@ -89,6 +114,10 @@ class Registry:
         if name not in self.templates:
             raise KeyError(f"no template {name!r} (known: {', '.join(sorted(self.templates))})")
         return self.templates[name]
+
+    def user_templates(self) -> list[ActionTemplate]:
+        """Return the templates loaded from a user's folders, in load order."""
+        return [t for t in self.templates.values() if t.from_user_folder]
 
 
 def _documents(folders: Sequence[Path]) -> list[Document]:
@@ -246,6 +275,7 @@ def _template(doc: Document, vocabulary: Vocabulary, classes: Mapping[str, Objec
         failure_delete=_literals(
             doc, ("on_failure", "delete"), failure.get("delete", []), vocabulary, types
         ),
+        cost=float(data.get("cost", 1.0)),
     )
     for i, literal in enumerate(header.add):
         if not literal.positive:
@@ -280,9 +310,47 @@ def _template(doc: Document, vocabulary: Vocabulary, classes: Mapping[str, Objec
             model_parameters,
             tuple(postconditions),
             doc.path,
+            data.get("replaces"),
         ),
         vocabulary,
     )
+
+
+def _replaced(doc: Document, template: ActionTemplate, registry: Registry) -> ActionTemplate:
+    """Return the loaded template that ``template`` replaces, checking that it may."""
+    target = registry.templates.get(template.replaces)
+    if target is None:
+        by = next((new for new, old in registry.replaced.items() if old == template.replaces), None)
+        if by is not None:
+            raise doc.error(
+                ("replaces",), f"template {template.replaces!r} was already replaced by {by!r}"
+            )
+        known = ", ".join(sorted(registry.templates)) or "none"
+        raise doc.error(
+            ("replaces",), f"no template {template.replaces!r} to replace (known: {known})"
+        )
+    if target.header.object_class != template.header.object_class:
+        raise doc.error(
+            ("object",),
+            f"replaces {target.name!r}, which class {target.header.object_class!r} owns; "
+            f"a replacement must be owned by the same class",
+        )
+    return target
+
+
+def _replace(doc: Document, template: ActionTemplate, registry: Registry) -> None:
+    """Put ``template`` where the template it replaces was, in the registry's order."""
+    target = _replaced(doc, template, registry)
+    if template.name != target.name and template.name in registry.templates:
+        other = registry.templates[template.name].path
+        raise doc.error(("name",), f"template {template.name!r} is also defined in {other}")
+    items = [
+        (template.name, template) if loaded is target else (name, loaded)
+        for name, loaded in registry.templates.items()
+    ]
+    registry.templates.clear()
+    registry.templates.update(items)
+    registry.replaced[template.name] = target.name
 
 
 def load_registry(extra_folders: Sequence[Path] = ()) -> Registry:
@@ -296,7 +364,11 @@ def load_registry(extra_folders: Sequence[Path] = ()) -> Registry:
     for doc in docs:
         by_kind[_kind(doc)].append(doc)
     vocabulary = _vocabulary(by_kind["vocabulary"])
-    registry = Registry(vocabulary)
+    registry = Registry(
+        vocabulary, deployment=deployment_problem(by_kind["vocabulary"], vocabulary)
+    )
+    template_docs = by_kind["action_template"]
+    found = {doc.path.resolve() for doc in docs}
     for doc in by_kind["object_class"]:
         cls = _object_class(doc, vocabulary.types)
         if cls.name in registry.classes:
@@ -305,16 +377,35 @@ def load_registry(extra_folders: Sequence[Path] = ()) -> Registry:
                 f"class {cls.name!r} is also defined in {registry.classes[cls.name].path}",
             )
         registry.classes[cls.name] = cls
+        for i, path in enumerate(cls.template_files):
+            if path in found:
+                continue
+            listed = load_document(path)
+            if _kind(listed) != "action_template":
+                raise doc.error(("templates", i), f"{path} is not an action_template")
+            template_docs.append(listed)
+            found.add(path)
     owned = {path: cls for cls in registry.classes.values() for path in cls.template_files}
-    for doc in by_kind["action_template"]:
+    replacements = []
+    for doc in template_docs:
         template, registry.vocabulary = _template(doc, registry.vocabulary, registry.classes)
         listed_by = owned.get(doc.path.resolve())
         if listed_by is not None and listed_by.name != template.header.object_class:
             raise doc.error(("object",), f"listed by class {listed_by.name!r} in {listed_by.path}")
+        if template.replaces is not None:
+            replacements.append((doc, template))
+            continue
         if template.name in registry.templates:
             other = registry.templates[template.name].path
             raise doc.error(("name",), f"template {template.name!r} is also defined in {other}")
         registry.templates[template.name] = template
+    # Replacements come after every other template, each once the one it replaces is loaded
+    # (so one may replace another replacement), in file order otherwise.
+    while replacements:
+        ready = next(
+            (i for i, (_, t) in enumerate(replacements) if t.replaces in registry.templates), 0
+        )
+        _replace(*replacements.pop(ready), registry)
     return registry
 
 
@@ -338,6 +429,11 @@ def validate_files(paths: Sequence[Path], extra_folders: Sequence[Path] = ()) ->
         kind = _kind(doc)
         if kind == "action_template":
             template, _ = _template(doc, registry.vocabulary, registry.classes)
+            loaded = registry.templates.get(template.name)
+            if template.replaces is not None and (
+                loaded is None or loaded.path != doc.path.resolve()
+            ):
+                _replaced(doc, template, registry)
             names.append(template.name)
         elif kind == "object_class":
             names.append(_object_class(doc, registry.vocabulary.types).name)

@@ -13,7 +13,7 @@ effects:
 process_model:
   model: action_templates.process.insert:Insert
   parameters: {controller: impedance_ff, velocity_mm_s: 38.0, depth_tolerance_mm: 3.0, hold_s: 0.5}
-postconditions: ["depth_error_mm <= depth_tolerance_mm"]
+postconditions: ["depth_error_mm <= depth_tolerance_mm", "distance_error_m <= distance_tolerance_m"]
 on_failure:
   delete: ["inserted(g, s)"]
   add: ["blocked(g, s)"]

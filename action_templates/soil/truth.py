@@ -1,4 +1,4 @@
-"""The simulated soil's truth: which law the plant applies, with a seeded mismatch.
+"""The simulated soil's truth, with a seeded mismatch, and the controller's own model of it.
 
 The plant's law differs from the paper's numbers by a mismatch drawn once per run: with
 ``mismatch`` = 0.2 the constants are scaled by independent factors uniform in [0.8, 1.2]
@@ -14,12 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..soil.dem import DemProfileModel, read_dem_trace
-from ..soil.empirical import EmpiricalModel
-from ..soil.feme import SPIKE_LENGTH_M, FemeModel
-from ..soil.parameters import EmpiricalParameters, Soil
-from ..soil.plant_truth import PlantTruth
-from ..soil.tabulated import TabulatedForce
+from .dem import DemProfileModel, read_dem_trace
+from .empirical import EmpiricalModel
+from .feme import SPIKE_LENGTH_M, FemeModel
+from .models import build_model
+from .parameters import EmpiricalParameters, Soil
+from .plant_truth import PlantTruth
+from .tabulated import TabulatedForce
 
 TRUTH_DEPTH_M = 1.2 * SPIKE_LENGTH_M
 
@@ -98,3 +99,14 @@ def plant_truth(soil: Soil, name: str, mismatch: Mismatch) -> PlantTruth:
         raise InputError("--truth", None, "truth", f"unknown truth {name!r} ({known})") from None
     law, description, constants = builder(soil, mismatch)
     return PlantTruth(law, soil, description, constants)
+
+
+def controller_model_name(soil: Soil) -> str:
+    """Return the model a controller's feed-forward uses by default: the soil's measured
+    C1, C2 (Table 1) where it has them, else its preferred model."""
+    return "empirical" if soil.empirical is not None else soil.preferred_model
+
+
+def controller_law(soil: Soil) -> TabulatedForce:
+    """Return the feed-forward law a controller uses for ``soil`` by default (N against m)."""
+    return TabulatedForce.from_model(build_model(controller_model_name(soil), soil))

@@ -1,0 +1,29 @@
+"""The geometry of the bodies the robot handles: the arm's flange and the geophone dummy.
+
+Pure numbers (m), shared by the simulation, the robot runtime and the process models; the
+URDF of the geophone (``worlds/geophone.urdf``) is built to these dimensions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: The flange (tool mounting face), m along link 7's z axis from its frame.
+FLANGE_OFFSET_M = 0.045
+
+
+@dataclass(frozen=True)
+class GeophoneGeometry:
+    """Points of the geophone in its base (housing) frame, m; z up along the spike.
+
+    The spike is the paper's: 90 mm long, 8 mm in diameter."""
+
+    dock_face_z: float = 0.030
+    spike_tip_z: float = -0.110
+    spike_length_m: float = 0.090
+    spike_diameter_m: float = 0.008
+
+    @property
+    def dock_to_tip_m(self) -> float:
+        """Return the distance from the docking face to the spike tip."""
+        return self.dock_face_z - self.spike_tip_z

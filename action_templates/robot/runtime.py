@@ -1,0 +1,392 @@
+"""The robot runtime: the one 1 kHz loop, the robot's belief, perception and kinematics.
+
+:class:`Robot` stands between the simulated world (:class:`~..sim.scene.DeploymentScene`, the
+truth) and what acts on it (process models, the insertion experiment, tests, benchmarks):
+
+* **The loop.** :meth:`Robot.follow` tracks a Cartesian target with a controller, one
+  simulation step per control step (1 kHz); :meth:`Robot.idle` holds still and
+  :meth:`Robot.move_joints` moves along a minimum-jerk joint path, both through it. No other
+  code steps the simulation.
+* **Belief.** The rover's odometry error is the offset between where it is and where it
+  believes it is (m, world frame). The controllers and process models work in the believed
+  world; the scene holds the truth.
+* **Perception.** The docking interface's force sensor (tared for the held payload), the
+  held geophone's IMU and the spike direction estimated from it, and sightings of a released
+  geophone (its pose seen in the believed frame, standing for the rover's cameras).
+* **Kinematics.** :meth:`Robot.reach` solves inverse kinematics for a pose given in the
+  believed world from any believed base pose: the arm's reach depends only on the target in
+  the rover's frame, so one answer serves every base pose with the same relative target
+  (cached), and a world that is never stepped serves the planner.
+
+Lengths in m, angles in rad, forces in N, times in s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..bodies import GeophoneGeometry
+from ..control.geometry import (
+    quat_conjugate,
+    quat_multiply,
+    quat_to_matrix,
+    rotation_between,
+    yaw_quaternion,
+)
+from ..control.impedance import ImpedanceController
+from ..control.joint import JointController, minimum_jerk
+from ..control.state import CartesianTarget, ControlOutput, RobotState
+from ..control.trajectory import TrapezoidalMove
+from ..sim.scene import DECK_HEIGHT_M, RACK_SLOTS, DeploymentScene
+from .frames import DOWN, FACE, STOW_POSTURE, HeldGeophone
+
+Vector = NDArray[np.float64]
+#: Inverse-kinematics answers are shared between targets this close in the rover frame, m.
+IK_RESOLUTION_M = 1e-4
+#: A solution counts when the tool point lands this close to the target, m.
+IK_TOLERANCE_M = 1e-3
+
+StepObserver = Callable[[float, RobotState, ControlOutput, CartesianTarget], None]
+
+
+def _rotate_z(vector: Vector, yaw: float) -> Vector:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * vector[0] - s * vector[1], s * vector[0] + c * vector[1], vector[2]])
+
+
+class Robot:
+    """The robot as its software sees it, acting on a simulated world."""
+
+    def __init__(self, scene: DeploymentScene, odometry_drift: float = 0.0) -> None:
+        self.scene = scene
+        #: Odometry error per metre driven (1 σ per horizontal axis, dimensionless).
+        self.odometry_drift = odometry_drift
+        #: Where the rover really is minus where its odometry says it is (m, world frame).
+        self.odometry_error = np.zeros(3)
+        self.held: HeldGeophone | None = None
+        self.joint_controller = JointController()
+        self._ik_cache: dict[tuple, Vector | None] = {}
+        scene.arm.reset(STOW_POSTURE)
+
+    @classmethod
+    def for_planning(
+        cls,
+        gravity_m_s2: float,
+        height_at: Callable[[float, float], float] | None = None,
+        rack_capacity: int | None = None,
+    ) -> Robot:
+        """Return a robot on a world that is never stepped: kinematics for a planner."""
+        scene = DeploymentScene(
+            gravity_m_s2, lambda x, y: None, [], height_at=height_at, rack_capacity=rack_capacity
+        )
+        return cls(scene)
+
+    @property
+    def time_s(self) -> float:
+        """Return the simulated time, s."""
+        return self.scene.time_s
+
+    def close(self) -> None:
+        """Shut the simulated world down."""
+        self.scene.close()
+
+    # -- belief ----------------------------------------------------------------------------
+    def to_belief(self, point: Vector) -> Vector:
+        """Return a true world point as the rover's odometry places it."""
+        return np.asarray(point) - self.odometry_error
+
+    def to_truth(self, point: Vector) -> Vector:
+        """Return a point of the rover's believed world in the true world."""
+        return np.asarray(point) + self.odometry_error
+
+    @property
+    def base_pose(self) -> tuple[float, float, float]:
+        """Return where the rover believes its base stands: x, y (m), yaw (rad)."""
+        x, y, yaw = self.scene.base_pose
+        bx, by, _ = self.to_belief(np.array([x, y, 0.0]))
+        return float(bx), float(by), float(yaw)
+
+    def height_at(self, x: float, y: float) -> float:
+        """Return the ground's height in the rover's map, m."""
+        return float(self.scene.height_at(x, y))
+
+    def down(self, yaw: float | None = None) -> Vector:
+        """Return the flange-down orientation turned with a base heading (default the rover's)."""
+        return quat_multiply(yaw_quaternion(self.base_pose[2] if yaw is None else yaw), DOWN)
+
+    def tool_point(self) -> Vector:
+        """Return the controlled point in link 7's frame: the held spike's tip, or the face."""
+        return FACE if self.held is None else self.held.tip_in_flange()
+
+    # -- kinematics ------------------------------------------------------------------------
+    def _arm_origin(self, base_pose: tuple[float, float, float]) -> Vector:
+        x, y, _ = base_pose
+        return np.array([x, y, self.height_at(x, y) + DECK_HEIGHT_M])
+
+    def rack_faces(self, base_pose: tuple[float, float, float]) -> list[Vector]:
+        """Return the docking faces of the rack's slots for a believed base pose, m."""
+        x, y, yaw = base_pose
+        origin = np.array([x, y, self.height_at(x, y)])
+        slots = RACK_SLOTS[: self.scene.rack_capacity]
+        return [origin + _rotate_z(np.array(slot), yaw) for slot in slots]
+
+    def reach(
+        self,
+        position: Vector,
+        orientation: Vector,
+        point: Vector | None = None,
+        base_pose: tuple[float, float, float] | None = None,
+    ) -> Vector | None:
+        """Return joint angles putting a tool point at a believed pose, or None if out of reach.
+
+        ``point`` is in link 7's frame (default: the current tool point); ``base_pose`` is a
+        believed base pose (default: where the rover believes it stands). The arm's state
+        is restored afterwards: nothing in the world changes.
+        """
+        point = self.tool_point() if point is None else np.asarray(point, dtype=float)
+        base_pose = self.base_pose if base_pose is None else base_pose
+        yaw = base_pose[2]
+        relative = _rotate_z(np.asarray(position) - self._arm_origin(base_pose), -yaw)
+        relative_orientation = quat_multiply(quat_conjugate(yaw_quaternion(yaw)), orientation)
+        if relative_orientation[3] < 0:
+            relative_orientation = -relative_orientation
+        key = (
+            tuple(np.round(relative / IK_RESOLUTION_M).astype(int)),
+            tuple(np.round(relative_orientation, 5)),
+            tuple(np.round(point / IK_RESOLUTION_M).astype(int)),
+        )
+        if key not in self._ik_cache:
+            self._ik_cache[key] = self._solve(point, relative, relative_orientation)
+        return self._ik_cache[key]
+
+    def _solve(self, point: Vector, relative: Vector, orientation: Vector) -> Vector | None:
+        """Solve IK on the simulated arm for a target in the rover frame."""
+        arm = self.scene.arm
+        x, y, yaw = self.scene.base_pose
+        target = np.array([x, y, self.scene.height_at(x, y) + DECK_HEIGHT_M])
+        target = target + _rotate_z(relative, yaw)
+        target_orientation = quat_multiply(yaw_quaternion(yaw), orientation)
+        q_saved, dq_saved = arm.joint_state()
+        try:
+            q = arm.inverse_kinematics(point, target, target_orientation)
+            reached, _ = arm.point_pose(point)
+            lower, upper = arm.joint_limits()
+            ok = np.linalg.norm(reached - target) < IK_TOLERANCE_M and np.all(
+                (q > lower) & (q < upper)
+            )
+        finally:
+            arm.reset(q_saved, dq_saved)
+        return q if ok else None
+
+    # -- the loop --------------------------------------------------------------------------
+    def robot_state(self) -> RobotState:
+        """Return the controller's view of the arm at the tool point, in the believed world."""
+        state = self.scene.arm.robot_state(self.tool_point())
+        if not self.odometry_error.any():
+            return state
+        return dataclasses.replace(state, position=self.to_belief(state.position))
+
+    def follow(
+        self,
+        controller,
+        target_at: Callable[[float], CartesianTarget],
+        duration_s: float,
+        on_step: StepObserver | None = None,
+        stop_when: Callable[[RobotState], bool] | None = None,
+    ) -> bool:
+        """Track a Cartesian target with ``controller`` for ``duration_s`` seconds at 1 kHz.
+
+        ``on_step(t, state, output, target)`` sees every step after it ran. Return False if
+        ``stop_when(state)`` ended the motion early, else True.
+        """
+        timestep = self.scene.timestep_s
+        for i in range(round(duration_s / timestep)):
+            t = i * timestep
+            state = self.robot_state()
+            if stop_when is not None and stop_when(state):
+                return False
+            target = target_at(t)
+            output = controller.command(state, target, timestep)
+            self.scene.step(output.torque)
+            if on_step is not None:
+                on_step(t, state, output, target)
+        return True
+
+    def idle(self, duration_s: float) -> None:
+        """Hold the joints where they are (gravity compensation and joint damping) a while."""
+        q = self.robot_state().q
+        zero = np.zeros_like(q)
+        self._joint_loop(lambda t: (q, zero, zero), duration_s)
+
+    def move_joints(self, goal: Vector, duration_s: float | None = None) -> None:
+        """Move along a minimum-jerk joint path to ``goal`` (rad), then let it settle 0.2 s."""
+        start = self.scene.arm.joint_state()[0]
+        if duration_s is None:
+            duration_s = max(0.5, float(np.abs(goal - start).max()) / 0.6)
+        path = lambda t: minimum_jerk(start, goal, duration_s, t)  # noqa: E731
+        self._joint_loop(path, duration_s + 0.2)
+
+    def _joint_loop(self, path: Callable[[float], tuple[Vector, Vector, Vector]], duration_s):
+        timestep = self.scene.timestep_s
+        for i in range(round(duration_s / timestep)):
+            q, dq, ddq = path(i * timestep)
+            self.scene.step(self.joint_controller.torque(self.robot_state(), q, dq, ddq))
+
+    def move_to(self, position: Vector, orientation: Vector) -> bool:
+        """Move the tool point to a believed pose along a joint path; False if out of reach."""
+        q = self.reach(position, orientation)
+        if q is None:
+            return False
+        self.move_joints(q)
+        return True
+
+    def line(
+        self,
+        goal: Vector,
+        orientation: Vector,
+        speed_m_s: float,
+        controller=None,
+        settle_s: float = 0.2,
+        on_step: StepObserver | None = None,
+        stop_when: Callable[[RobotState], bool] | None = None,
+    ) -> bool:
+        """Move the tool point straight to ``goal`` at an average ``speed_m_s``, then settle.
+
+        The path is a trapezoidal velocity profile (ramps of 0.2 s, shorter for short
+        moves); the controller defaults to plain impedance. Return False if
+        ``stop_when(state)`` stopped the motion early.
+        """
+        state = self.robot_state()
+        start = state.position
+        if controller is None:
+            controller = ImpedanceController(state.q)
+        distance = float(np.linalg.norm(goal - start))
+        if distance < 1e-6:
+            hold = lambda t: CartesianTarget(goal, orientation)  # noqa: E731
+            return self.follow(controller, hold, settle_s, on_step, stop_when)
+        direction = (goal - start) / distance
+        move = TrapezoidalMove(distance, speed_m_s, min(0.2, distance / speed_m_s / 3))
+
+        def target(t: float) -> CartesianTarget:
+            covered, speed, acceleration = move.at(t)
+            return CartesianTarget(
+                start + direction * covered,
+                orientation,
+                direction * speed,
+                direction * acceleration,
+            )
+
+        return self.follow(controller, target, move.duration_s + settle_s, on_step, stop_when)
+
+    def drive(self, x: float, y: float, yaw: float) -> float:
+        """Fold the arm and drive the base to a believed pose; return the distance driven, m.
+
+        The odometry gains a seeded error of ``odometry_drift`` × distance (1 σ per
+        horizontal axis): the base really stops that far from where the rover believes it is.
+        """
+        x0, y0, _ = self.base_pose
+        self.move_joints(STOW_POSTURE)
+        driven = math.hypot(x - x0, y - y0)
+        drift = self.scene.rng.normal(0.0, self.odometry_drift * driven, 2)
+        self.odometry_error += np.array([drift[0], drift[1], 0.0])
+        true = self.to_truth(np.array([x, y, 0.0]))
+        self.scene.set_base_pose(float(true[0]), float(true[1]), yaw)
+        self.idle(0.1)
+        return driven
+
+    # -- perception ------------------------------------------------------------------------
+    def sensed_force_z(self) -> float:
+        """Return the vertical force the docking interface's sensor reads, tared for the
+        held geophone's weight (N, up positive)."""
+        if self.held is None:
+            return 0.0
+        geophone = self.scene.geophones[self.held.name]
+        return float(
+            self.scene.docking_force(self.held.name)[2] + geophone.mass_kg * self.scene.gravity_m_s2
+        )
+
+    def imu_tilt_deg(self, name: str, samples: int) -> float:
+        """Return the tilt of geophone ``name`` its IMU reads, averaged over samples, degrees."""
+        return self.scene.imus[name].tilt_deg(samples)
+
+    def flange_orientation(self) -> Vector:
+        """Return link 7's orientation quaternion."""
+        return self.scene.arm.flange_pose()[1]
+
+    def spike_direction_world(self) -> Vector:
+        """Return the robot's estimate of the held spike's direction, face to tip, world."""
+        if self.held is None:
+            raise RuntimeError("nothing is held")
+        return quat_to_matrix(self.flange_orientation()) @ self.held.spike_in_flange
+
+    def estimate_spike_in_flange(self, samples: int) -> Vector:
+        """Estimate the held spike's direction in the flange frame from its IMU; keep it.
+
+        The accelerometer gives "up" in the sensor frame, u_s. With the flange orientation F
+        and the nominal mounting G0 (spike along the flange z), the small grasp rotation δ
+        with G = G0 δ satisfies δ u_s = G0ᵀ Fᵀ ẑ; the spike, −z in the sensor frame, is then
+        G0 δ (−z) in the flange frame. δ's rotation about the vertical is unobservable and
+        irrelevant to the spike's direction.
+        """
+        if self.held is None:
+            raise RuntimeError("nothing is held")
+        up_sensor = self.scene.imus[self.held.name].up(samples)
+        flip = quat_to_matrix(np.array([1.0, 0.0, 0.0, 0.0]))
+        flange = quat_to_matrix(self.flange_orientation())
+        up_nominal = flip.T @ flange.T @ np.array([0.0, 0.0, 1.0])
+        delta = quat_to_matrix(rotation_between(up_sensor, up_nominal))
+        self.held.spike_in_flange = flip @ delta @ np.array([0.0, 0.0, -1.0])
+        return self.held.spike_in_flange
+
+    def realign_target(self, axis_world: Vector, desired_axis_world: Vector) -> Vector:
+        """Return the flange orientation that turns the spike from one axis onto another."""
+        return quat_multiply(
+            rotation_between(axis_world, desired_axis_world), self.flange_orientation()
+        )
+
+    def sight_geophone(self, name: str) -> tuple[Vector, Vector]:
+        """Return a released geophone's docking face (believed world, m) and its axis (tip
+        to housing), as the rover's cameras see it."""
+        geophone = self.scene.geophones[name]
+        face = geophone.point(GeophoneGeometry().dock_face_z)
+        return self.to_belief(face), geophone.axis()
+
+    def slot_face(self, name: str) -> Vector:
+        """Return the docking face of a geophone in the rack, believed world (m)."""
+        position, _ = self.scene.geophones[name].pose()
+        return self.to_belief(position + np.array([0.0, 0.0, GeophoneGeometry().dock_face_z]))
+
+    # -- the end effector ------------------------------------------------------------------
+    def grasp(self, name: str) -> None:
+        """Dock geophone ``name`` to the flange; the robot then holds it."""
+        self.scene.grasp(name)
+        self.held = HeldGeophone(name)
+
+    def hand_over(self, name: str) -> None:
+        """Take a new geophone ``name`` straight into the docking interface (a laboratory)."""
+        self.scene.dock_new(name)
+        self.held = HeldGeophone(name)
+
+    def release(self, kick_nms: Vector | None = None) -> str:
+        """Let go of the held geophone (see :meth:`DeploymentScene.release` for the kick)."""
+        if self.held is None:
+            raise RuntimeError("nothing is held")
+        name = self.held.name
+        self.scene.release(name, kick_nms)
+        self.held = None
+        return name
+
+    def release_and_retreat(
+        self, retreat_m: float, settle_s: float, kick_nms: Vector | None = None
+    ) -> str:
+        """Release, back the flange straight up by ``retreat_m`` at 0.1 m/s, hold ``settle_s``."""
+        name = self.release(kick_nms)
+        state = self.robot_state()
+        self.line(state.position + np.array([0.0, 0.0, retreat_m]), state.orientation, 0.1)
+        self.idle(settle_s)
+        return name
