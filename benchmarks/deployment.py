@@ -63,11 +63,11 @@ def run(path: Path, record: bool, folder: Path):
     observers = []
     recorder = None
     if record:
-        recorder = RerunRecorder(folder / "recording.rrd", plan)
+        recorder = RerunRecorder(folder / "recording.rrd")
         observers.append(recorder)
     result = deploy_network(plan, registry, observers=observers)
     if recorder is not None:
-        recorder.finish(result)
+        recorder.close()
     wall = time.perf_counter() - began
     simulated = sum(step.sim_time_s for step in result.steps)
     return wall, simulated, result.ok

@@ -1,5 +1,5 @@
-"""Time one control step against a bare ``stepSimulation`` in the same scene, and the
-real-time factor of one insertion.
+"""Time one control step of the robot runtime's loop against a bare ``stepSimulation`` in
+the same scene, and the real-time factor of one insertion.
 
     python benchmarks/insertion.py [--steps N]
 
@@ -15,16 +15,9 @@ import numpy as np
 
 from action_templates.control.factory import make_controller
 from action_templates.control.state import CartesianTarget
-from action_templates.experiment.insertion import (
-    DOWN,
-    InsertionSettings,
-    run_insertion,
-)
+from action_templates.experiment.insertion import InsertionSettings, bench_robot, run_insertion
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
-from action_templates.sim.arm import FLANGE_OFFSET_M, READY_POSTURE, Arm
-from action_templates.sim.geophone import Geophone, GeophoneGeometry
-from action_templates.sim.soil_plant import SoilPlant
-from action_templates.sim.world import World
+from action_templates.robot.frames import DOWN, NOMINAL_TIP
 from action_templates.soil.parameters import resolve_soil
 
 
@@ -38,29 +31,27 @@ def main() -> None:
     truth = soil_truth(soil, settings)
     law, _ = feed_forward_law(soil, truth, settings)
 
-    with World(soil.gravity_m_s2) as world:
-        arm = Arm(world.client)
-        tip = np.array([0.0, 0.0, FLANGE_OFFSET_M + GeophoneGeometry().dock_to_tip_m])
-        start = np.array([0.55, 0.0, 0.10])
-        q0 = arm.inverse_kinematics(tip, start, DOWN, READY_POSTURE)
-        geophone = Geophone(world.client, *Geophone.docked_pose(arm))
-        geophone.dock(arm)
-        plant = SoilPlant(geophone, truth, 0.10)
+    robot = bench_robot(truth)
+    try:
+        start = np.array([0.55, 0.0, robot.height_at(0.55, 0.0)])
+        q0 = robot.reach(start, DOWN, NOMINAL_TIP)
+        robot.scene.arm.reset(q0)
+        robot.hand_over("g1")
+        robot.scene.start_soil("g1")
         target = CartesianTarget(start - np.array([0.0, 0.0, 0.02]), DOWN)
+        duration = args.steps * robot.scene.timestep_s
         results = {}
         for name in ("state_space", "impedance_ff"):
-            controller = make_controller(name, q0, law, 0.10)
+            controller = make_controller(name, q0, law, float(start[2]))
             began = time.perf_counter()
-            for _ in range(args.steps):
-                plant.step()
-                state = arm.robot_state(tip)
-                arm.apply_torque(controller.command(state, target, world.timestep_s).torque)
-                world.step()
+            robot.follow(controller, lambda t: target, duration)
             results[name] = (time.perf_counter() - began) / args.steps
         began = time.perf_counter()
         for _ in range(args.steps):
-            world.step()
+            robot.scene.world.step()
         bare = (time.perf_counter() - began) / args.steps
+    finally:
+        robot.close()
 
     print(f"bare stepSimulation (arm + docked geophone): {bare * 1e6:8.1f} µs")
     for name, step in results.items():

@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 from types import SimpleNamespace
 
-from action_templates.model.logic import Fact
 from action_templates.network.layout import Layout, Station, TerrainSpec, Tolerances
 from action_templates.paths import SOILS_DIR
 from action_templates.planning.pddl import domain_pddl, problem_pddl
@@ -28,13 +27,25 @@ from action_templates.planning.planner import (
     NetworkPlan,
     chain_templates,
     plan_network,
-    site_object,
+    station_goals,
     symbolic_problem,
 )
+from action_templates.planning.steps import PlannedStep, StepPlanner
+from action_templates.process.base import SiteMap
 from action_templates.soil.parameters import load_soil
 from action_templates.templates.registry import load_registry
 
 CAPACITY = 4
+
+
+class SymbolicOnly(StepPlanner):
+    """The per-leg search without the process models' geometric checks."""
+
+    def __init__(self, registry) -> None:
+        super().__init__(registry, None, SiteMap({}, lambda x, y: None), {})
+
+    def _options(self, symbolic, base_pose, given, avoid):
+        return [PlannedStep(action) for action in symbolic], -1, ""
 
 
 def legs_in_order(names: list[str]) -> list[SimpleNamespace]:
@@ -119,8 +130,8 @@ def validate_ours(steps, domain: Path, problem: Path):
     up_problem = PDDLReader().parse_problem(str(domain), str(problem))
     actions = []
     for step in steps:
-        action = up_problem.action(step.header.name.lower())
-        objects = [up_problem.object(name.lower()) for _, name in step.binding]
+        action = up_problem.action(step.template.lower())
+        objects = [up_problem.object(name.lower()) for _, name in step.action.binding]
         actions.append(ActionInstance(action, objects))
     with PlanValidator(problem_kind=up_problem.kind) as validator:
         return validator.validate(up_problem, SequentialPlan(actions)).status.name == "VALID"
@@ -158,10 +169,16 @@ def main() -> None:
     times = {}
     for n in args.sizes:
         names = [f"R{i}" for i in range(n)]
-        objects, initial = symbolic_problem(names, CAPACITY)
+        objects, initial = symbolic_problem(registry, names, CAPACITY)
         began = time.perf_counter()
-        steps, assignment = chain_templates(
-            registry, objects, initial, legs_in_order(names), CAPACITY
+        steps, assignment, subgoals = chain_templates(
+            SymbolicOnly(registry),
+            objects,
+            initial,
+            legs_in_order(names),
+            CAPACITY,
+            (0.0, 0.0, 0.0),
+            lambda g, s: station_goals(registry, None, g, s),
         )
         symbolic = time.perf_counter() - began
         times[n] = symbolic
@@ -170,9 +187,19 @@ def main() -> None:
             began = time.perf_counter()
             plan_network(line_layout(n), registry)
             geometric = f"{time.perf_counter() - began:.3f}"
-        goal = frozenset(Fact("deployed", (assignment[name], site_object(name))) for name in names)
+        goal = frozenset().union(*subgoals.values())
         plan = NetworkPlan(
-            line_layout(n), None, (), (), objects, initial, goal, tuple(steps), assignment
+            line_layout(n),
+            None,
+            (),
+            (),
+            objects,
+            initial,
+            goal,
+            tuple(steps),
+            assignment,
+            SiteMap({}, lambda x, y: None),
+            (0.0, 0.0, 0.0),
         )
         external = {"fast-downward": None, "pyperplan": None}
         ours_valid = None

@@ -243,7 +243,7 @@ def test_a_yaml_only_template_is_used_by_the_planner(tmp_path: Path, capsys):
 
 def test_stationxml_reads_back_in_obspy_with_three_stations(apollo):
     obspy = pytest.importorskip("obspy")
-    from action_templates.network.stationxml import BODY_RADIUS_M, local_to_geographic
+    from action_templates.execution.stationxml import BODY_RADIUS_M, local_to_geographic
 
     _, out = apollo
     inventory = obspy.read_inventory(str(out / "apollo14.xml"))

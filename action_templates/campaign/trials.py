@@ -9,10 +9,8 @@ from ..execution.network import deploy_network
 from ..experiment.insertion import InsertionSettings, run_insertion
 from ..network.layout import distance, load_layout
 from ..planning.planner import plan_network
-from ..soil.models import build_model
 from ..soil.parameters import load_soil
-from ..soil.tabulated import TabulatedForce
-from ..soil.truth import Mismatch, plant_truth
+from ..soil.truth import Mismatch, controller_law, plant_truth
 from ..templates.registry import load_registry
 from .draws import Variation, draw_values
 
@@ -118,7 +116,6 @@ def run_insertion_trial(spec: InsertionTrial) -> dict[str, Any]:
     )
     mismatch = Mismatch(values.get("soil.c1", 1.0), values.get("soil.c2", 1.0))
     truth = plant_truth(varied, "default", mismatch)
-    model = build_model("empirical" if soil.empirical is not None else soil.preferred_model, soil)
     settings = InsertionSettings(
         hold_s=spec.hold_s,
         release=True,
@@ -128,7 +125,7 @@ def run_insertion_trial(spec: InsertionTrial) -> dict[str, Any]:
     result = run_insertion(
         spec.controller,
         truth,
-        TabulatedForce.from_model(model) if spec.controller == "impedance_ff" else None,
+        controller_law(soil) if spec.controller == "impedance_ff" else None,
         settings,
     )
     m = result.metrics

@@ -1,13 +1,15 @@
 """The ``action-templates`` command: parse arguments, call the layers, map errors to exits.
 
-Exit status: 0 success, 1 a fault during a run, 2 a bad input file or argument, 3 a
-well-formed input that cannot be carried out, 130 interrupted.
+Exit status: 0 success, 1 a fault during a run (some station failed), 2 a bad input file or
+argument, 3 a well-formed input that cannot be carried out, 4 a bug in the project (printed
+with its traceback), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import traceback
 from collections.abc import Sequence
 
 from .. import __version__
@@ -17,6 +19,7 @@ from . import campaign, experiment, network, soil, templates
 EXIT_FAULT = 1
 EXIT_BAD_INPUT = 2
 EXIT_CANNOT_DEPLOY = 3
+EXIT_BUG = 4
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -59,6 +62,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # the output was piped into a reader that stopped (head)
         sys.stderr.close()
         return 0
+    except Exception:  # a bug in the project: the traceback is what its developers need
+        traceback.print_exc()
+        print(
+            "action-templates: internal error (a bug; please report it with the traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_BUG
 
 
 if __name__ == "__main__":

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 from pathlib import Path
 
 from ..errors import InputError
+from ..execution.events import StepFinished
 from ..execution.network import deploy_network
 from ..execution.report import write_report
+from ..execution.stationxml import write_stationxml
 from ..network.layout import load_layout
-from ..network.stationxml import write_stationxml
 from ..planning.pddl import write_pddl
 from ..planning.planner import plan_network
 from ..plots import plot_network_map
@@ -81,7 +84,8 @@ def run_plan(args: argparse.Namespace) -> int:
     print(f"route: {' → '.join(['lander', *(leg.end for leg in plan.legs)])} ({total:.1f} m)")
     print(f"plan: {len(plan.steps)} steps")
     for i, step in enumerate(plan.steps, 1):
-        print(f"  {i:3d}. {step.name}")
+        print(f"  {i:3d}. {step.name}{_pose_text(step)}")
+    _report_user_templates(registry, plan)
     if args.pddl:
         headers = [t.header for t in registry.templates.values()]
         for path in write_pddl(plan, registry.vocabulary, headers, args.pddl):
@@ -89,8 +93,34 @@ def run_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pose_text(step) -> str:
+    """Return a planned step's base pose, if it has one, for the listing."""
+    base = step.option.poses.get("base")
+    if base is None:
+        return ""
+    return f"  base ({base[0]:.2f}, {base[1]:.2f}) m, {math.degrees(base[2]):.0f}°"
+
+
+def _report_user_templates(registry, plan) -> None:
+    """Name the user's templates the plan uses; warn, a line each, of those it does not."""
+    used = set(plan.templates_used())
+    mine = registry.user_templates()
+    for template in mine:
+        replaced = registry.replaced.get(template.name)
+        role = f" (in place of {replaced})" if replaced else ""
+        if template.name in used:
+            steps = sum(step.template == template.name for step in plan.steps)
+            print(f"user template {template.name}{role}: used in {steps} steps")
+        else:
+            print(
+                f"warning: user template {template.name}{role} ({template.path}) is used by "
+                "no step of the plan",
+                file=sys.stderr,
+            )
+
+
 def run_deploy_network(args: argparse.Namespace) -> int:
-    """Plan, deploy, report."""
+    """Plan, deploy, report; a bug stops the run after the report of what it reached."""
     layout = load_layout(args.layout)
     if args.stationxml and layout.origin is None:
         raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")
@@ -98,36 +128,50 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     plan = plan_network(layout, registry)
     out = args.out or Path("out") / layout.name
     out.mkdir(parents=True, exist_ok=True)
-    observers = [_progress(len(plan.steps))]
-    recorder = None
-    if not args.no_record:
-        recorder = RerunRecorder(out / "recording.rrd", plan)
-        observers.append(recorder)
     print(f"network {layout.name}: {len(plan.receivers)} receivers, {len(plan.steps)} steps")
-    run = deploy_network(plan, registry, args.seed, observers)
+    _report_user_templates(registry, plan)
+    observers = [_progress(len(plan.steps))]
+    recorder = None if args.no_record else RerunRecorder(out / "recording.rrd", layout.name)
     if recorder is not None:
-        recorder.finish(run)
-    json_path, md_path = write_report(run, out)
-    if args.stationxml:
-        print(f"wrote {write_stationxml(run, args.stationxml)}")
-    plot_network_map(run, out / "map.png")
+        observers.append(recorder)
+    try:
+        run = deploy_network(plan, registry, args.seed, observers, out)
+    except Exception as exc:  # a bug: write what the run reached, then stop with it
+        run = getattr(exc, "partial_run", None)
+        if run is not None:
+            _write_outputs(run, out, None)
+        raise
+    finally:
+        if recorder is not None:
+            recorder.close()
+    written = _write_outputs(run, out, args.stationxml)
     for station in run.stations.values():
         verdict = "ok" if station.ok else f"FAILED ({station.failure})"
         tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.2f}°"
         print(f"  {station.name:<14} tilt {tilt:>7}  {verdict}")
     if run.error:
         print(f"fault during the run: {run.error}")
-    written = [json_path, md_path, out / "map.png"] + ([out / "recording.rrd"] if recorder else [])
+    written += [out / "recording.rrd"] if recorder else []
     print("wrote " + ", ".join(str(p) for p in written))
     return 0 if run.ok else 1
+
+
+def _write_outputs(run, out: Path, stationxml: Path | None) -> list[Path]:
+    """Write the report, the map and (if asked) StationXML; return the paths."""
+    json_path, md_path = write_report(run, out)
+    plot_network_map(run, out / "map.png")
+    written = [json_path, md_path, out / "map.png"]
+    if stationxml:
+        written.append(write_stationxml(run, stationxml))
+    return written
 
 
 def _progress(total: int):
     """Return an observer that prints each finished step with a count."""
 
     def show(event) -> None:
-        if event.kind == "step_finished":
-            result = event.payload["result"]
+        if isinstance(event, StepFinished):
+            result = event.result
             verdict = "ok" if result.ok else "FAILED"
             count = (
                 f"[{result.index + 1:3d}]"

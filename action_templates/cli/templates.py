@@ -6,10 +6,10 @@ import argparse
 import statistics
 from pathlib import Path
 
-from ..errors import ExecutionError, PlanningError
-from ..execution.events import Event
+from ..errors import PlanningError
+from ..execution.events import Event, PlanReady, StepFinished
 from ..execution.single import SingleResult, deploy_one
-from ..model.search import NoPlan
+from ..recording.rerun_recorder import RerunRecorder
 from ..soil.parameters import resolve_soil
 from ..templates.registry import load_registry, validate_files
 
@@ -70,6 +70,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     one.add_argument(
         "--goal", action="append", default=[], metavar="FACT", help="an extra goal fact"
     )
+    one.add_argument(
+        "--record",
+        type=Path,
+        metavar="FILE.rrd",
+        help="write a rerun recording of the run(s); open it with 'rerun FILE.rrd'",
+    )
     add_templates_option(one)
     one.set_defaults(run=run_deploy_one)
 
@@ -123,10 +129,10 @@ def run_validate(args: argparse.Namespace) -> int:
 
 
 def _print_step(event: Event) -> None:
-    if event.kind == "plan":
-        print("plan: " + " → ".join(event.payload["steps"]))
-    elif event.kind == "step_finished":
-        result = event.payload["result"]
+    if isinstance(event, PlanReady):
+        print("plan: " + " → ".join(event.steps))
+    elif isinstance(event, StepFinished):
+        result = event.result
         verdict = "ok" if result.ok else "FAILED"
         values = ", ".join(f"{k} {v:.3g}" for k, v in result.measurements.items())
         print(f"  {result.index + 1}. {result.action:<38} {verdict:<6} {result.message}")
@@ -142,23 +148,28 @@ def run_deploy_one(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise PlanningError("--seeds must be at least 1")
     results: list[SingleResult] = []
-    for seed in range(args.seed, args.seed + args.seeds):
-        print(f"== {soil.name}, {args.end_effector}, seed {seed}")
-        try:
+    registry = load_registry(args.templates)
+    observers = [_print_step]
+    recorder = RerunRecorder(args.record, f"deploy-one-{soil.name}") if args.record else None
+    if recorder is not None:
+        observers.append(recorder)
+    try:
+        for seed in range(args.seed, args.seed + args.seeds):
+            print(f"== {soil.name}, {args.end_effector}, seed {seed}")
             result = deploy_one(
                 soil,
                 args.end_effector,
                 seed,
-                args.templates,
-                args.goal,
-                observers=[_print_step],
+                extra_goal=args.goal,
+                observers=observers,
+                registry=registry,
             )
-        except NoPlan as exc:
-            raise PlanningError(f"no plan reaches the goal: {exc}") from None
-        except (RuntimeError, ValueError) as exc:
-            raise ExecutionError(str(exc)) from exc
-        results.append(result)
-        print("deployed" if result.execution.ok else "NOT deployed")
+            results.append(result)
+            print("deployed" if result.execution.ok else "NOT deployed")
+    finally:
+        if recorder is not None:
+            recorder.close()
+            print(f"wrote {args.record}")
     tilts = [
         step.measurements["tilt_deg"]
         for r in results

@@ -22,6 +22,7 @@ import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 
@@ -136,12 +137,16 @@ def deploy_network(
     registry: Registry,
     seed: int | None = None,
     observers: Sequence[Observer] = (),
+    output_dir: Path | None = None,
 ) -> NetworkRun:
-    """Run ``plan`` on a simulated rover; return what happened at every station."""
+    """Run ``plan`` on a simulated rover; return what happened at every station.
+
+    Steps that write files (camera images) write them into ``output_dir``.
+    """
     seed = plan.layout.seed if seed is None else seed
     run = NetworkRun(plan, stations=_stations(plan))
     robot = network_robot(plan, registry, seed)
-    executor = Executor(registry, robot, plan.sites, plan.settings, observers)
+    executor = Executor(registry, robot, plan.sites, plan.settings, observers, output_dir)
     try:
         _run(plan, registry, executor, run)
     except Exception as exc:  # a bug: say so in the run, then let it propagate

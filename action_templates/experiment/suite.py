@@ -22,7 +22,7 @@ from ..soil.models import build_model
 from ..soil.parameters import Soil
 from ..soil.plant_truth import PlantTruth
 from ..soil.tabulated import TabulatedForce
-from ..soil.truth import Mismatch, plant_truth
+from ..soil.truth import Mismatch, controller_model_name, plant_truth
 from .identify import identify
 from .insertion import CONTROLLERS, InsertionResult, InsertionSettings, run_insertion
 
@@ -77,7 +77,7 @@ def feed_forward_law(
         return TabulatedForce.from_model(model), text
     name = settings.ff_model
     if name == "default":
-        name = "empirical" if soil.empirical is not None else soil.preferred_model
+        name = controller_model_name(soil)
     model = build_model(name, soil)
     return TabulatedForce.from_model(model), f"{name} model of {soil.name}"
 

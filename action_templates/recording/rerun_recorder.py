@@ -1,12 +1,15 @@
-"""Record a deployment to a rerun ``.rrd`` file, as an observer of the executor's events.
+"""Record a run to a rerun ``.rrd`` file, as an observer of its typed events.
 
-Nothing else in the package calls rerun. The recording holds the terrain as a mesh, the
-lander, sources, planned stations and the route (static), each step's status as a text
-log on the ``sim_time`` timeline, the insertions' time series (desired and measured spike
-depth, soil force, feed-forward force) sent as columns, the rover's base after each drive,
-the tilt read after each release, and the as-built stations with their source-receiver
-lines and tilts. A blueprint lays it out: the 3-D scene beside the time
-series and the log. Open it with ``rerun FILE.rrd``.
+Nothing else in the package calls rerun. The recorder is made from a path alone and learns
+everything from the events: a network's plan brings the terrain as a mesh, the lander,
+sources, planned stations and the route (static); every step's status goes to a text log on
+the ``sim_time`` timeline; the 1 kHz signals a step sampled (decimated) are sent as columns
+(desired and measured spike depth, soil force, feed-forward force); after each step the
+arm's links and every geophone; the rover's base after each drive; the tilt read after each
+release; camera images a step took; each finished station as built, with its source-receiver
+lines and tilt. A blueprint lays it out: the 3-D scene beside the time series and the log.
+Open it with ``rerun FILE.rrd``. Any run can be recorded: a network, one geophone, or the
+insertion experiment (:meth:`RerunRecorder.log_trace`).
 """
 
 from __future__ import annotations
@@ -17,9 +20,15 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..execution.events import Event
-from ..execution.network import NetworkRun
-from ..planning.planner import NetworkPlan
+from ..execution.events import (
+    Event,
+    PlanReady,
+    RunDone,
+    Samples,
+    StationDone,
+    StepFinished,
+    StepStarted,
+)
 
 TIMELINE = "sim_time"
 
@@ -42,18 +51,50 @@ def blueprint() -> rrb.Blueprint:
 
 
 class RerunRecorder:
-    """Writes what a deployment does to an .rrd file."""
+    """Writes what a run does to an .rrd file; call it with each event, then ``close()``."""
 
-    def __init__(self, path: Path, plan: NetworkPlan) -> None:
-        self.path = path
-        self.plan = plan
-        self.stream = rr.RecordingStream("action-templates", recording_id=plan.layout.name)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.stream.save(str(path), default_blueprint=blueprint())
-        self._log_static()
+    def __init__(self, path: Path, recording_id: str | None = None) -> None:
+        self.path = Path(path)
+        self.stream = rr.RecordingStream("action-templates", recording_id=recording_id)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.stream.save(str(self.path), default_blueprint=blueprint())
+        self.plan = None
+        self._built: dict[str, tuple[list[float], str, bool]] = {}
 
-    def _log_static(self) -> None:
-        plan, log = self.plan, self.stream
+    def __enter__(self) -> RerunRecorder:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __call__(self, event: Event) -> None:
+        """Observe one event."""
+        self.stream.set_time(TIMELINE, duration=event.time_s)
+        if isinstance(event, PlanReady):
+            self._plan_ready(event)
+        elif isinstance(event, StepStarted):
+            self.stream.log("log", rr.TextLog(f"start {event.action}", level="DEBUG"))
+        elif isinstance(event, StepFinished):
+            self._step_finished(event)
+        elif isinstance(event, Samples):
+            self._log_series(event.series)
+        elif isinstance(event, StationDone):
+            self._station_done(event.station)
+        elif isinstance(event, RunDone):
+            text = f"done: ok = {event.ok}" + (f" ({event.error})" if event.error else "")
+            self.stream.log("log", rr.TextLog(text, level="INFO" if event.ok else "WARN"))
+            self.stream.flush()
+
+    def _plan_ready(self, event: PlanReady) -> None:
+        self.stream.log(
+            "log", rr.TextLog(f"plan: {len(event.steps)} steps", level="INFO"), static=True
+        )
+        if getattr(event.plan, "terrain", None) is not None:
+            self.plan = event.plan
+            self._log_world(event.plan)
+
+    def _log_world(self, plan) -> None:
+        log = self.stream
         terrain = plan.terrain
         step = max(1, round(0.5 / terrain.dx))  # a mesh of at most every 0.5 m
         xs, ys = terrain.x[::step], terrain.y[::step]
@@ -72,22 +113,18 @@ class RerunRecorder:
             rr.Mesh3D(vertex_positions=vertices, triangle_indices=triangles, vertex_colors=colors),
             static=True,
         )
-        lander = (*plan.layout.lander, float(terrain.height(*plan.layout.lander)))
+        layout = plan.layout
+        lander = (*layout.lander, float(terrain.height(*layout.lander)))
         log.log(
             "world/lander",
             rr.Boxes3D(centers=[lander], half_sizes=[[0.8, 0.8, 0.6]], colors=[[200, 200, 200]]),
             static=True,
         )
-        sources = [
-            (*s.position, float(terrain.height(*s.position)) + 0.1) for s in plan.layout.sources
-        ]
+        sources = [(*s.position, float(terrain.height(*s.position)) + 0.1) for s in layout.sources]
         log.log(
             "world/sources",
             rr.Points3D(
-                sources,
-                radii=0.25,
-                colors=[[230, 60, 40]],
-                labels=[s.name for s in plan.layout.sources],
+                sources, radii=0.25, colors=[[230, 60, 40]], labels=[s.name for s in layout.sources]
             ),
             static=True,
         )
@@ -104,41 +141,35 @@ class RerunRecorder:
             log.log(
                 f"world/route/{i}", rr.LineStrips3D([path], colors=[[40, 120, 230]]), static=True
             )
-        log.log("log", rr.TextLog(f"plan: {len(plan.steps)} steps", level="INFO"), static=True)
 
-    def __call__(self, event: Event) -> None:
-        """Observe one executor event."""
-        self.stream.set_time(TIMELINE, duration=event.time_s)
-        if event.kind == "step_started":
-            self.stream.log("log", rr.TextLog(f"start {event.action}", level="DEBUG"))
-        elif event.kind == "step_finished":
-            result = event.payload["result"]
-            level = "INFO" if result.ok else "ERROR"
-            failed = f" — failed: {'; '.join(result.failed)}" if result.failed else ""
+    def _step_finished(self, event: StepFinished) -> None:
+        result = event.result
+        level = "INFO" if result.ok else "ERROR"
+        failed = f" — failed: {'; '.join(result.failed)}" if result.failed else ""
+        self.stream.log(
+            "log", rr.TextLog(f"{result.action}: {result.message}{failed}", level=level)
+        )
+        self._log_robot(event.snapshot)
+        m = result.measurements
+        if "base_x_m" in m:
+            ground = self.plan.terrain.height(m["base_x_m"], m["base_y_m"]) if self.plan else 0.0
+            half_turn = m["base_yaw_rad"] / 2
             self.stream.log(
-                "log", rr.TextLog(f"{result.action}: {result.message}{failed}", level=level)
+                "world/rover",
+                rr.Boxes3D(
+                    centers=[[m["base_x_m"], m["base_y_m"], float(ground) + 0.3]],
+                    half_sizes=[[0.6, 0.4, 0.25]],
+                    quaternions=[[0.0, 0.0, np.sin(half_turn), np.cos(half_turn)]],
+                    colors=[[90, 160, 90]],
+                ),
             )
-            if result.series:
-                self._log_series(event.time_s - result.sim_time_s, result.series)
-            self._log_robot(event.payload.get("snapshot"))
-            m = result.measurements
-            if "base_x_m" in m:
-                z = float(self.plan.terrain.height(m["base_x_m"], m["base_y_m"])) + 0.3
-                half_turn = m["base_yaw_rad"] / 2
-                self.stream.log(
-                    "world/rover",
-                    rr.Boxes3D(
-                        centers=[[m["base_x_m"], m["base_y_m"], z]],
-                        half_sizes=[[0.6, 0.4, 0.25]],
-                        quaternions=[[0.0, 0.0, np.sin(half_turn), np.cos(half_turn)]],
-                        colors=[[90, 160, 90]],
-                    ),
-                )
-            if "tilt_deg" in m:
-                self.stream.log("insertion/tilt/imu_deg", rr.Scalars(m["tilt_deg"]))
+        if "tilt_deg" in m:
+            self.stream.log("insertion/tilt/imu_deg", rr.Scalars(m["tilt_deg"]))
+            if "true_tilt_deg" in m:
                 self.stream.log("insertion/tilt/true_deg", rr.Scalars(m["true_tilt_deg"]))
-        elif event.kind == "done":
-            self.stream.log("log", rr.TextLog(f"done: ok = {event.payload['ok']}", level="INFO"))
+        for file in result.files:
+            if str(file).endswith((".png", ".jpg", ".jpeg")):
+                self.stream.log(f"images/{Path(file).stem}", rr.EncodedImage(path=file))
 
     def _log_robot(self, snapshot) -> None:
         """Log the arm as a chain of its links and every geophone as its spike and housing."""
@@ -161,46 +192,79 @@ class RerunRecorder:
                 rr.Points3D(housings, radii=0.03, colors=[[240, 130, 20]], labels=names),
             )
 
-    def _log_series(self, start_s: float, series) -> None:
-        times = rr.TimeColumn(TIMELINE, duration=start_s + np.asarray(series["time_s"]))
-        for path, key in (
-            ("insertion/depth/desired", "desired_depth_m"),
-            ("insertion/depth/measured", "measured_depth_m"),
-            ("insertion/depth/true", "true_depth_m"),
-            ("insertion/force/soil", "soil_force_n"),
-            ("insertion/force/feed_forward", "feed_forward_n"),
-        ):
+    def _log_series(self, series) -> None:
+        times = rr.TimeColumn(TIMELINE, duration=np.asarray(series["time_s"], dtype=float))
+        for path, key in SERIES_PATHS:
+            if key not in series:
+                continue
             values = np.asarray(series[key], dtype=float)
             self.stream.send_columns(
                 path, indexes=[times], columns=rr.Scalars.columns(scalars=values)
             )
 
-    def finish(self, run: NetworkRun) -> None:
-        """Log the as-built stations, source-receiver lines and tilts; close the file."""
-        built, labels, colors, lines = [], [], [], []
-        for station in run.stations.values():
-            if station.as_built_xyz is None:
+    def log_trace(self, label: str, columns: dict[str, np.ndarray]) -> None:
+        """Log one insertion trial's trace (``time_s`` and the insertion's signals) under
+        ``label``, for the experiment."""
+        times = rr.TimeColumn(TIMELINE, duration=np.asarray(columns["time_s"], dtype=float))
+        for key, values in columns.items():
+            if key == "time_s":
                 continue
-            built.append(station.as_built_xyz)
-            tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.1f}°"
-            labels.append(f"{station.name} {tilt}")
-            colors.append([40, 200, 80] if station.ok else [230, 40, 40])
-            for source in run.plan.layout.sources:
-                z = float(run.plan.terrain.height(*source.position)) + 0.1
-                lines.append([(*source.position, z), station.as_built_xyz])
-        if built:
-            self.stream.log(
-                "world/as_built",
-                rr.Points3D(built, radii=0.12, colors=colors, labels=labels),
-                static=True,
+            kind = "depth" if key.endswith("depth_m") else "force"
+            self.stream.send_columns(
+                f"insertion/{kind}/{label}/{key}",
+                indexes=[times],
+                columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)),
             )
+
+    def _station_done(self, station) -> None:
+        """Log every finished station as built, with its source-receiver lines."""
+        if station.as_built_xyz is None:
+            return
+        tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.1f}°"
+        self._built[station.name] = (
+            list(station.as_built_xyz),
+            f"{station.name} {tilt}",
+            station.ok,
+        )
+        built = [p for p, _, _ in self._built.values()]
+        self.stream.log(
+            "world/as_built",
+            rr.Points3D(
+                built,
+                radii=0.12,
+                colors=[
+                    [40, 200, 80] if ok else [230, 40, 40] for _, _, ok in self._built.values()
+                ],
+                labels=[label for _, label, _ in self._built.values()],
+            ),
+            static=True,
+        )
+        if self.plan is not None:
+            lines = []
+            for source in self.plan.layout.sources:
+                z = float(self.plan.terrain.height(*source.position)) + 0.1
+                lines += [[(*source.position, z), p] for p in built]
             self.stream.log(
                 "world/source_receiver",
                 rr.LineStrips3D(lines, colors=[[230, 60, 40, 120]]),
                 static=True,
             )
-        self.stream.flush()
-        self.stream.disconnect()
+
+    def close(self) -> None:
+        """Flush and close the file (idempotent)."""
+        if self.stream is not None:
+            self.stream.flush()
+            self.stream.disconnect()
+            self.stream = None
+
+
+SERIES_PATHS = (
+    ("insertion/depth/desired", "desired_depth_m"),
+    ("insertion/depth/measured", "measured_depth_m"),
+    ("insertion/depth/true", "true_depth_m"),
+    ("insertion/force/soil", "soil_force_n"),
+    ("insertion/force/feed_forward", "feed_forward_n"),
+)
 
 
 def read_series(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ExecutionError, InputError
-from ..execution.network import NetworkRun
+from .network import NetworkRun
 
 BODY_RADIUS_M = {"moon": 1_737_400.0, "mars": 3_389_500.0, "earth": 6_371_000.0}
 
