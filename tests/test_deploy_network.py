@@ -94,9 +94,16 @@ def test_no_record_and_a_bad_layout(tmp_path: Path, capsys):
     assert f"{bad}:" in capsys.readouterr().err
 
 
-def _small_layout(tmp_path: Path, **terrain) -> Path:
+def _small_layout(tmp_path: Path, receivers: int = 2, **terrain) -> Path:
+    """Return the Apollo line on flat ground: the first ``receivers`` (≤ 2), or three 3, 6
+    and 9 m out."""
     data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
-    data["receivers"] = data["receivers"][:2]
+    data["receivers"] = data["receivers"][:receivers]
+    if receivers == 3:
+        data["receivers"] = [
+            {"name": f"G{i}", "from": "thumper_start", "distance_m": 3.0 * i, "bearing_deg": 90}
+            for i in (1, 2, 3)
+        ]
     data["world"]["terrain"].update({"size_m": [60, 20], "rocks": 0, "craters": 0, **terrain})
     path = tmp_path / "small.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -116,28 +123,51 @@ def test_a_site_on_a_crater_wall_is_deployed_moved_within_tolerance(tmp_path: Pa
     assert not (out / "recording.rrd").exists()
 
 
-def test_a_fault_half_way_still_writes_the_report_and_recording(tmp_path: Path, monkeypatch):
+def _fail_second_insert(monkeypatch, error: Exception) -> None:
     from action_templates.process.insert import Insert
 
     calls = {"n": 0}
     original = Insert.execute
 
-    def flaky(self, context, arguments):
+    def flaky(self, situation, option):
         calls["n"] += 1
         if calls["n"] == 2:
-            raise RuntimeError("simulated motor fault")
-        return original(self, context, arguments)
+            raise error
+        return original(self, situation, option)
 
     monkeypatch.setattr(Insert, "execute", flaky)
+
+
+def test_a_fault_of_the_world_fails_its_station_and_the_run_goes_on(tmp_path, monkeypatch):
+    from action_templates.errors import ExecutionError
+
+    _fail_second_insert(monkeypatch, ExecutionError("simulated motor fault"))
     out = tmp_path / "out"
-    assert main(["deploy-network", str(_small_layout(tmp_path)), "--out", str(out)]) == 1
+    assert (
+        main(["deploy-network", str(_small_layout(tmp_path, receivers=3)), "--out", str(out)]) == 1
+    )
     report = json.loads((out / "report.json").read_text())
-    assert "simulated motor fault" in report["error"]
-    g1, g2 = report["stations"]
+    g1, g2, g3 = report["stations"]
     assert g1["ok"] and g1["tilt_deg"] is not None  # what was measured before the fault stays
-    assert not g2["ok"]
+    assert not g2["ok"] and "simulated motor fault" in g2["failure"]
+    assert g3["ok"]  # the run went on with the next station
     assert (out / "recording.rrd").stat().st_size > 10_000
     assert (out / "map.png").exists() and (out / "report.md").exists()
+
+
+def test_a_bug_stops_the_run_with_exit_4_after_writing_what_it_reached(
+    tmp_path, monkeypatch, capsys
+):
+    _fail_second_insert(monkeypatch, KeyError("a programming error"))
+    out = tmp_path / "out"
+    assert main(["deploy-network", str(_small_layout(tmp_path)), "--out", str(out)]) == 4
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "KeyError" in err
+    report = json.loads((out / "report.json").read_text())
+    assert "a programming error" in report["error"]
+    g1, g2 = report["stations"]
+    assert g1["ok"] and not g2["ok"]
+    assert (out / "recording.rrd").stat().st_size > 10_000
 
 
 def test_a_tilted_geophone_is_reseated(tmp_path: Path):
@@ -172,8 +202,8 @@ def test_a_spike_stopped_short_is_withdrawn_and_placed_again(tmp_path: Path, mon
     original = Insert.execute
     calls = {"n": 0}
 
-    def stone(self, context, arguments):
-        outcome = original(self, context, arguments)
+    def stone(self, situation, option):
+        outcome = original(self, situation, option)
         calls["n"] += 1
         if calls["n"] == 1:
             short = dict(outcome.measurements, depth_error_mm=10.0, depth_mm=80.0)

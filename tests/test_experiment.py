@@ -10,8 +10,8 @@ import pytest
 from action_templates.cli import main
 from action_templates.experiment.identify import identify
 from action_templates.experiment.suite import METRIC_COLUMNS, SuiteSettings, soil_truth
-from action_templates.soil.truth import Mismatch, plant_truth
 from action_templates.soil.parameters import resolve_soil
+from action_templates.soil.truth import Mismatch, plant_truth
 
 
 @pytest.fixture(scope="module")

@@ -41,8 +41,8 @@ def test_shipped_layouts_plan(registry, name):
     assert len(plan.goal) == len(layout.receivers)
     state = plan.initial
     for step in plan.steps:
-        assert step.applicable(state), step.name
-        state = step.apply(state)
+        assert step.action.applicable(state), step.name
+        state = step.action.apply(state)
     assert plan.goal <= state
     for placed in plan.receivers:
         receiver = next(r for r in layout.receivers if r.name == placed.name)
@@ -55,7 +55,7 @@ def test_shipped_layouts_plan(registry, name):
 
 def test_mars_array_refills_at_the_lander(registry):
     plan = plan_network(load_layout(WORLDS_DIR / "mars_jezero_array.yaml"), registry)
-    assert sum(step.header.name == "refill_rack" for step in plan.steps) == 4
+    assert sum(step.template == "refill_rack" for step in plan.steps) == 4
     assert [leg.end for leg in plan.legs].count("lander") == 1
 
 
@@ -183,14 +183,17 @@ def test_the_planner_backtracks_over_base_poses_and_says_when_none_works(tmp_pat
     data["world"]["terrain"]["craters"] = 0
     # A rock where the base would stand when approaching G1 (3, 0) from the lander (west).
     data["world"]["terrain"]["rocks"] = [{"center": [2.45, 0.0], "radius_m": 0.2}]
-    plan = plan_network(load_layout(_write(tmp_path, data)), registry)
-    heading = plan.headings["site_G1"]
+    layout = load_layout(_write(tmp_path, data))
+    plan = plan_network(layout, registry)
+    drive = next(s for s in plan.steps if s.name == "drive_to(rover, lander, site_G1)")
+    x, y, heading = drive.option.poses["base"]
     assert abs(math.remainder(heading, 2 * math.pi)) > math.radians(20)  # not straight on
+    assert math.dist((x, y), (2.45, 0.0)) > 0.2 + 0.5  # the base stands clear of the rock
     # Rocks all round G1 at the reach distance: no base pose works.
     ring = [
         {"center": [3.0 + 0.55 * math.cos(a), 0.55 * math.sin(a)], "radius_m": 0.12}
         for a in [math.radians(15 * k) for k in range(24)]
     ]
     data["world"]["terrain"]["rocks"] = ring
-    with pytest.raises(PlanningError, match="receiver G1: out of reach from any base pose"):
+    with pytest.raises(PlanningError, match=r"leg lander → G1: .*no base pose around site_G1"):
         plan_network(load_layout(_write(tmp_path, data, "ring.yaml")), registry)

@@ -71,7 +71,7 @@ BROKEN = [
     ({"station_goals": ["done()"]}, "station_goals[0]", "got no argument"),
     ({"station_goals": ["not imaged(s)"]}, "station_goals[0]", "cannot be negated"),
     ({"goals": ["reported(lander)", "not reported(lander)"]}, "goals[1]", "cannot be negated"),
-    ({"goals": ["reported(Lander)"]}, "goals[0]", "is not a name"),
+    ({"goals": ["reported(2nd-lander)"]}, "goals[0]", "is not a name"),
     ({"goals": "reported(lander)"}, "goals", "expected array"),
     ({"station_goals": [3]}, "station_goals[0]", "expected string"),
 ]

@@ -9,18 +9,14 @@ import pytest
 from action_templates.control.factory import make_controller
 from action_templates.control.geometry import orientation_error
 from action_templates.control.state import CartesianTarget
-from action_templates.experiment.insertion import (
-    DOWN,
-    InsertionSettings,
-    run_insertion,
-)
+from action_templates.experiment.insertion import InsertionSettings, bench_robot, run_insertion
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
-from action_templates.sim.arm import FLANGE_OFFSET_M, READY_POSTURE, Arm
-from action_templates.sim.geophone import Geophone, GeophoneGeometry
+from action_templates.robot.frames import DOWN, NOMINAL_TIP
+from action_templates.sim.arm import READY_POSTURE, Arm
 from action_templates.sim.world import World
 from action_templates.soil.parameters import resolve_soil
 
-TIP = np.array([0.0, 0.0, FLANGE_OFFSET_M + GeophoneGeometry().dock_to_tip_m])
+TIP = NOMINAL_TIP
 
 
 @pytest.fixture
@@ -75,36 +71,38 @@ def test_bias_torque_holds_the_arm_still(world):
     assert np.abs(arm.joint_state()[0] - READY_POSTURE).max() > 0.01
 
 
-def _docked_arm(world):
-    arm = Arm(world.client)
-    start = np.array([0.55, 0.0, 0.10])
-    q0 = arm.inverse_kinematics(TIP, start, DOWN, READY_POSTURE)
-    position, orientation = Geophone.docked_pose(arm)
-    geophone = Geophone(world.client, position, orientation)
-    geophone.dock(arm)
-    return arm, geophone, start, q0
+@pytest.fixture
+def docked(clay):
+    """The bench: the rover's arm holding a docked geophone with its tip on the surface."""
+    robot = bench_robot(clay[0])
+    start = np.array([0.55, 0.0, robot.height_at(0.55, 0.0)])
+    q0 = robot.reach(start, DOWN, TIP)
+    robot.scene.arm.reset(q0)
+    robot.hand_over("g1")
+    yield robot, robot.scene.geophones["g1"], start, q0
+    robot.close()
 
 
-def test_docked_geophone_tip_is_the_tool_point(world):
-    arm, geophone, start, _ = _docked_arm(world)
+def test_docked_geophone_tip_is_the_tool_point(docked):
+    robot, geophone, start, _ = docked
     np.testing.assert_allclose(geophone.tip(), start, atol=1e-6)
-    np.testing.assert_allclose(arm.point_pose(TIP)[0], start, atol=1e-6)
+    np.testing.assert_allclose(robot.robot_state().position, start, atol=1e-6)
     assert geophone.mass_kg == pytest.approx(0.265)
     assert geophone.tilt_deg() < 1e-3
 
 
 @pytest.mark.parametrize("axis", [0, 2])
-def test_impedance_free_space_step_is_well_damped(world, axis):
-    arm, _, start, q0 = _docked_arm(world)
-    controller = make_controller("impedance", q0, None, 0.1)
+def test_impedance_free_space_step_is_well_damped(docked, axis):
+    robot, _, start, q0 = docked
+    controller = make_controller("impedance", q0, None, float(start[2]))  # no soil acts yet
     goal = start.copy()
     goal[axis] += 0.01
     path = []
-    for _ in range(1500):
-        state = arm.robot_state(TIP)
+
+    def watch(t, state, output, target) -> None:
         path.append(state.position[axis] - start[axis])
-        arm.apply_torque(controller.command(state, CartesianTarget(goal, DOWN), 0.001).torque)
-        world.step()
+
+    robot.follow(controller, lambda t: CartesianTarget(goal, DOWN), 1.5, on_step=watch)
     path = np.array(path)
     overshoot = (path.max() - 0.01) / 0.01
     assert overshoot < 0.05

@@ -63,7 +63,7 @@ class StationOutcome:
     failure: str = ""
     moved_m: float = 0.0
     moved_because: str = ""
-    files: list[str] = field(default_factory=list)
+    images: list[str] = field(default_factory=list)  # files the station's steps wrote
 
 
 @dataclass
@@ -160,11 +160,14 @@ def deploy_network(
 
 
 def _station_of(run: NetworkRun, step: PlannedStep) -> StationOutcome | None:
-    """Return the station a step works for: the one whose site or geophone it names."""
-    names = set(step.arguments.values())
+    """Return the station a step works for: the one whose site or geophone it names last
+    (a drive from one site to another works for the one it goes to)."""
+    by_name = {}
     for station in run.stations.values():
-        if station.geophone in names or _site(station) in names:
-            return station
+        by_name[station.geophone] = by_name[_site(station)] = station
+    for _, name in reversed(step.action.binding):
+        if name in by_name:
+            return by_name[name]
     return None
 
 
@@ -246,7 +249,7 @@ def _record(station: StationOutcome, result: StepResult, robot: Robot) -> None:
         station.true_tilt_deg = m["true_tilt_deg"]
     if geophone is not None and station.as_built_xyz is not None:
         station.true_xyz = tuple(float(v) for v in geophone.tip())
-    station.files.extend(result.files)
+    station.images.extend(result.files)
 
 
 def _abandon(state: State, station: StationOutcome, robot: Robot, initial: State) -> State:

@@ -62,6 +62,7 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
                 else round(station.true_tilt_deg, 3),
                 "depth_m": None if station.depth_m is None else round(station.depth_m, 4),
                 "attempts": station.attempts,
+                "images": list(station.images),
                 "ok": station.ok,
                 "failure": station.failure,
             }

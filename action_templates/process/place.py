@@ -12,7 +12,7 @@ from .base import Feasibility, Option, Outcome, Realigned, Situation, Touched, u
 
 
 class Place:
-    """A slow line down from above the site until the tip touches the surface.
+    """Over the spot, then a slow line down until the tip touches the surface.
 
     Touching is a vertical force above ``contact_force_n`` at the docking interface's sensor;
     the tip has then entered by the depth at which the soil model gives that force, so the
@@ -73,6 +73,9 @@ class Place:
         aligned = situation.given.latest(Realigned, name)
         orientation = aligned.orientation if aligned is not None else robot.down()
         robot.scene.start_soil(name)
+        # Over the spot first, at the height the tip is at, then straight down.
+        here = robot.robot_state().position
+        robot.line(np.array([site[0], site[1], here[2]]), orientation, p.speed_m_s, settle_s=0.1)
         # Feel for the surface: the map's height may be off where odometry has drifted.
         probe = site - np.array([0.0, 0.0, p.search_depth_m])
         touched = not robot.line(

@@ -42,6 +42,7 @@ from ..control.impedance import ImpedanceController
 from ..control.joint import JointController, minimum_jerk
 from ..control.state import CartesianTarget, ControlOutput, RobotState
 from ..control.trajectory import TrapezoidalMove
+from ..sim.camera import render_rgb
 from ..sim.scene import DECK_HEIGHT_M, RACK_SLOTS, DeploymentScene
 from .frames import DOWN, FACE, STOW_POSTURE, HeldGeophone
 
@@ -355,6 +356,27 @@ class Robot:
         geophone = self.scene.geophones[name]
         face = geophone.point(GeophoneGeometry().dock_face_z)
         return self.to_belief(face), geophone.axis()
+
+    def camera_image(
+        self,
+        eye: Vector,
+        target: Vector,
+        width_px: int,
+        height_px: int,
+        fov_deg: float,
+    ) -> NDArray[np.uint8]:
+        """Return the RGB image (uint8, height × width × 3) of a camera at ``eye`` looking at
+        ``target`` (believed world, m) with a vertical field of view ``fov_deg``.
+
+        Both points are carried into the true world (the camera rides on the rover, which
+        stands where it really is); the ground around the target is drawn from the world's
+        height function (:meth:`DeploymentScene.ground_patch`, visual only).
+        """
+        eye_true, target_true = self.to_truth(eye), self.to_truth(target)
+        self.scene.ground_patch(float(target_true[0]), float(target_true[1]))
+        return render_rgb(
+            self.scene.world.client, eye_true, target_true, width_px, height_px, fov_deg
+        )
 
     def slot_face(self, name: str) -> Vector:
         """Return the docking face of a geophone in the rack, believed world (m)."""

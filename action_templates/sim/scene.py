@@ -11,6 +11,7 @@ reaches the surface. Lengths in m, angles in rad unless named ``_deg``, forces i
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 
@@ -22,6 +23,7 @@ from ..bodies import GeophoneGeometry
 from ..control.geometry import yaw_quaternion
 from ..soil.plant_truth import PlantTruth
 from .arm import Arm
+from .camera import ground_patch
 from .geophone import Geophone
 from .imu import Imu
 from .soil_plant import PlantConfig, SoilPlant
@@ -37,6 +39,9 @@ END_EFFECTORS = ("docking", "hand")
 HAND_KICK_SIGMA_NMS = 0.006
 #: The hand's grasp: σ of the tilt it seats the geophone with, degrees.
 HAND_GRASP_TILT_SIGMA_DEG = 2.0
+#: The camera's ground patches: side (m), grid step (m), and how far from a patch's centre
+#: a point may lie and still be shown by it rather than by a new one (m).
+GROUND_PATCH_SIZE_M, GROUND_PATCH_RESOLUTION_M, GROUND_PATCH_REUSE_M = 3.0, 0.05, 0.5
 
 
 class DeploymentScene:
@@ -224,6 +229,33 @@ class DeploymentScene:
     def stop_soil(self, name: str) -> None:
         """Stop the soil acting on geophone ``name`` (it was pulled out)."""
         self.plants.pop(name, None)
+
+    # -- what cameras see -----------------------------------------------------------------
+    @functools.cached_property
+    def _ground_patches(self) -> dict[tuple[float, float], int]:
+        """The visual-only ground patches made so far: centre x, y (m) -> body."""
+        return {}
+
+    def ground_patch(self, x: float, y: float) -> int:
+        """Return a visual-only patch of the ground around the true point ``x``, ``y`` (m).
+
+        The ground is only a height function; a camera needs a surface to see. A patch is
+        a mesh of ``height_at`` (:func:`~.camera.ground_patch`, 3 m on a side at 5 cm)
+        that collides with nothing. It is made once: a point within 0.5 m of an existing
+        patch's centre is shown by that patch.
+        """
+        for (cx, cy), body in self._ground_patches.items():
+            if math.hypot(x - cx, y - cy) <= GROUND_PATCH_REUSE_M:
+                return body
+        body = ground_patch(
+            self.world.client,
+            self.height_at,
+            (x, y),
+            GROUND_PATCH_SIZE_M,
+            GROUND_PATCH_RESOLUTION_M,
+        )
+        self._ground_patches[(x, y)] = body
+        return body
 
     def snapshot(self) -> dict[str, object]:
         """Return where the arm's links and the geophones are, for observers (world, m)."""

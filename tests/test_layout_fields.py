@@ -1,0 +1,81 @@
+"""Every layout field a user writes acts: tolerances, controller, end effector, goals."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import yaml
+
+from action_templates.cli import main
+from action_templates.execution.network import deploy_network
+from action_templates.network.layout import load_layout
+from action_templates.paths import WORLDS_DIR
+from action_templates.planning.planner import plan_network
+from action_templates.templates.registry import load_registry
+
+
+def one_station(tmp_path: Path, **changes) -> Path:
+    """Write the Apollo layout cut to its first receiver (3 m out) on flat ground."""
+    data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
+    data["receivers"] = data["receivers"][:1]
+    data["world"]["terrain"].update({"size_m": [12, 8], "rocks": 0, "craters": 0})
+    data.update(changes)
+    path = tmp_path / "one.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def run(path: Path, out: Path, *extra: str) -> tuple[int, dict]:
+    code = main(["deploy-network", str(path), "--out", str(out), "--no-record", *extra])
+    return code, json.loads((out / "report.json").read_text())
+
+
+def test_a_tilt_tolerance_no_station_can_meet_fails_every_station_on_the_tilt(tmp_path):
+    tolerances = {"distance_m": 0.10, "tilt_deg": 0.001, "max_slope_deg": 15}
+    code, report = run(one_station(tmp_path, tolerances=tolerances), tmp_path / "out")
+    assert code == 1
+    for station in report["stations"]:
+        assert not station["ok"]
+        assert "tilt_deg <= tilt_limit_deg" in station["failure"]
+        assert station["attempts"] == 3  # re-seated, as the template's on_failure asks
+    releases = [s for s in report["plan"] if s["action"].startswith("release_and_check_tilt")]
+    assert len(releases) == 3 and all(0.001 < s["measurements"]["tilt_deg"] < 1 for s in releases)
+
+
+def test_the_layout_controller_sets_the_insertion_controller(tmp_path):
+    code, report = run(one_station(tmp_path, controller="impedance"), tmp_path / "out")
+    assert code in (0, 1)  # the depth tolerance decides; the controller is what is tested
+    insert = next(s for s in report["plan"] if s["action"].startswith("insert("))
+    assert "with impedance" in insert["message"] and "impedance_ff" not in insert["message"]
+    # Plain impedance stops short by the soil force over the stiffness: millimetres here,
+    # where the feed-forward ends within a fraction of one.
+    assert insert["measurements"]["depth_error_mm"] > 0.5
+    data = yaml.safe_load(one_station(tmp_path).read_text())
+    del data["controller"]
+    path = tmp_path / "no_controller.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    assert load_layout(path).controller is None
+    assert "controller" not in plan_network(load_layout(path), load_registry()).settings
+
+
+def test_the_executed_base_pose_is_the_planned_one_and_clear_of_the_rock(tmp_path):
+    # A rock where the base would stand when approaching G1 (3, 0) from the lander (west).
+    rock = {"center": [2.45, 0.0], "radius_m": 0.2}
+    path = one_station(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["world"]["terrain"]["rocks"] = [rock]
+    data["rover"]["odometry_drift"] = 0.0
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    registry = load_registry()
+    plan = plan_network(load_layout(path), registry)
+    drive = next(s for s in plan.steps if s.template == "drive_to")
+    run_ = deploy_network(plan, registry)
+    executed = next(s for s in run_.steps if s.template == "drive_to").measurements
+    x, y, yaw = drive.option.poses["base"]
+    assert (executed["base_x_m"], executed["base_y_m"]) == (x, y)
+    assert math.isclose(executed["base_yaw_rad"], yaw)
+    assert math.dist((x, y), rock["center"]) > rock["radius_m"] + 0.5
+    assert float(plan.terrain.rock_clearance_m(x, y)) > 0.5
+    assert run_.ok
