@@ -80,11 +80,27 @@ def test_a_yaml_only_template_is_chosen_and_run(tmp_path: Path, capsys):
     assert "unknown predicate 'inspected'" in capsys.readouterr().err
 
 
-def test_deploy_one_cli_reports_every_step_and_the_hand_tilt_distribution(capsys):
+def test_deploy_one_cli_reports_every_step_and_the_hand_tilt_distribution(tmp_path, capsys):
+    from action_templates.recording.rerun_recorder import read_series
+
+    record = tmp_path / "one.rrd"
     code = main(
-        ["deploy-one", "--soil", "clay_particles", "--end-effector", "hand", "--seeds", "2"]
+        [
+            "deploy-one",
+            "--soil",
+            "clay_particles",
+            "--end-effector",
+            "hand",
+            "--seeds",
+            "2",
+            "--record",
+            str(record),
+        ]
     )
     out = capsys.readouterr().out
     assert out.count("release_and_check_tilt") >= 2
     assert "hand: 2 seeds" in out and "median" in out
     assert code in (0, 1)
+    series = read_series(record)  # both seeds' insertions, at 100 Hz
+    assert len(series["/insertion/depth/measured"][0]) > 2 * 100 * 0.09 / 0.038
+    assert len(series["/insertion/tilt/imu_deg"][0]) == 2

@@ -17,7 +17,8 @@ from action_templates.soil.truth import Mismatch, plant_truth
 @pytest.fixture(scope="module")
 def suite_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("experiment")
-    assert main(["experiment", "--out", str(out), "--seed", "3"]) == 0
+    record = ["--record", str(out / "experiment.rrd")]
+    assert main(["experiment", "--out", str(out), "--seed", "3", *record]) == 0
     return out
 
 
@@ -36,6 +37,15 @@ def test_suite_writes_metrics_traces_and_figures(suite_run: Path):
     assert len(list((suite_run / "traces").glob("*.csv"))) == 9
     for name in ("fig6.png", "fig7.png"):
         assert (suite_run / name).stat().st_size > 20_000
+
+
+def test_the_experiment_can_be_recorded(suite_run: Path):
+    from action_templates.recording.rerun_recorder import read_series
+
+    series = read_series(suite_run / "experiment.rrd")
+    depth = series["/insertion/depth/clay_particles/impedance_ff/measured_depth_m"]
+    assert len(depth[0]) > 3000 and abs(depth[1].max() - 0.09) < 0.003
+    assert "/insertion/force/basalt_rocks/state_space/soil_force_n" in series
 
 
 @pytest.mark.parametrize("soil", ["basalt_rocks", "clay_particles", "martian_simulant"])

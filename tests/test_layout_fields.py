@@ -79,3 +79,15 @@ def test_the_executed_base_pose_is_the_planned_one_and_clear_of_the_rock(tmp_pat
     assert math.dist((x, y), rock["center"]) > rock["radius_m"] + 0.5
     assert float(plan.terrain.rock_clearance_m(x, y)) > 0.5
     assert run_.ok
+
+
+def test_a_network_goal_is_planned_on_the_last_leg(tmp_path, capsys):
+    path = one_station(tmp_path, goals=["at_base(rover, lander)"])
+    assert main(["plan", str(path)]) == 0
+    steps = [
+        line.split(". ", 1)[1] for line in capsys.readouterr().out.splitlines() if ". " in line
+    ]
+    assert steps[-1].startswith("drive_to(rover, site_G1, lander)")
+    bad = one_station(tmp_path, goals=["at_base(rover, crater)"])
+    assert main(["plan", str(bad)]) == 2
+    assert "goals[0]: no object 'crater'" in capsys.readouterr().err

@@ -14,7 +14,7 @@ from action_templates.model.logic import (
     parse_fact,
     parse_literal,
 )
-from action_templates.model.search import NoPlan, breadth_first_plan
+from action_templates.model.search import NoPlan, cheapest_plan
 
 TYPES = TypeHierarchy({"object": None, "location": "object", "site": "location", "robot": "object"})
 VOCAB = Vocabulary(TYPES, {"at": Predicate("at", ("robot", "location"))})
@@ -58,15 +58,15 @@ def test_grounding_binds_distinct_objects_of_fitting_types():
     assert move.apply(state) == {Fact("at", ("rob", "s1"))}
 
 
-def test_breadth_first_finds_the_shortest_plan_or_says_why_not():
+def test_the_search_finds_the_shortest_plan_or_says_why_not():
     objects = {"rob": "robot", "home": "location", "s1": "site", "s2": "site"}
     actions = list(ground(MOVE, objects, TYPES))
     start = frozenset({parse_fact("at(rob, home)")})
-    plan = breadth_first_plan(start, {parse_fact("at(rob, s2)")}, actions)
+    plan = cheapest_plan(start, {parse_fact("at(rob, s2)")}, actions)
     assert [a.name for a in plan] == ["move(rob, home, s2)"]
-    assert breadth_first_plan(start, start, actions) == []
+    assert cheapest_plan(start, start, actions) == []
     with pytest.raises(NoPlan, match="at\\(home, rob\\)"):
-        breadth_first_plan(start, {Fact("at", ("home", "rob"))}, actions)
+        cheapest_plan(start, {Fact("at", ("home", "rob"))}, actions)
 
 
 def test_the_symbolic_core_imports_neither_numpy_nor_pybullet():

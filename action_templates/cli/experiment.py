@@ -12,6 +12,7 @@ from ..experiment.identify import identify
 from ..experiment.suite import SuiteSettings, format_table, run_suite, soil_truth, write_outputs
 from ..plots import TracePanel, plot_depth_tracking, plot_soil_forces
 from ..progress import ProgressBar
+from ..recording.rerun_recorder import RerunRecorder
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, resolve_soil
 from ..soil.truth import TRUTH_BUILDERS
@@ -59,6 +60,12 @@ def register(commands: argparse._SubParsersAction) -> None:
         choices=("default", *MODEL_BUILDERS, "identified"),
         default="default",
         help="the feed-forward's soil model (default: Table 1's C1, C2, else the preferred)",
+    )
+    experiment.add_argument(
+        "--record",
+        type=Path,
+        metavar="FILE.rrd",
+        help="also write every trial's trace as a rerun recording (open with 'rerun FILE.rrd')",
     )
     _add_plant_arguments(experiment)
     experiment.set_defaults(run=run_experiment)
@@ -138,6 +145,13 @@ def run_experiment(args: argparse.Namespace) -> int:
         print(f"{soil.name}: plant {run.truth.description}; feed-forward {run.feed_forward}")
     print(format_table(runs))
     print(f"wrote {paths[0]}, {len(paths) - 1} traces, fig6.png, fig7.png in {args.out}")
+    if args.record:
+        with RerunRecorder(args.record, "experiment") as recorder:
+            for run in runs:
+                recorder.log_trace(
+                    f"{run.soil}/{run.result.controller}", run.result.trace.columns()
+                )
+        print(f"wrote {args.record}")
     return 0
 
 
