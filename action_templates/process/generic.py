@@ -23,6 +23,7 @@ import numpy as np
 
 from ..robot.frames import FACE, NOMINAL_TIP, STOW_POSTURE
 from .base import Feasibility, Option, Outcome, Situation, unreachable
+from .release import tilt_reading
 
 UP = np.array([0.0, 0.0, 1.0])
 #: The tool points :class:`MoveToolRelative` may assume at plan time, in link 7's frame.
@@ -62,7 +63,7 @@ class ReadTilt:
 
     def feasible(self, situation: Situation) -> Feasibility:
         """Reading the IMU needs no pose: always one option."""
-        return Feasibility((Option(),))
+        return Feasibility.one()
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Read the IMU of the geophone bound to ``g``."""
@@ -71,11 +72,10 @@ class ReadTilt:
             return Outcome(
                 {"tilt_deg": 180.0, "true_tilt_deg": 180.0}, f"no geophone {name!r} to read"
             )
-        tilt = robot.imu_tilt_deg(name, self.parameters.samples)
-        truth = robot.scene.geophones[name].tilt_deg()
+        tilt = tilt_reading(robot, name, self.parameters.samples)
         return Outcome(
-            {"tilt_deg": tilt, "true_tilt_deg": truth},
-            f"IMU tilt of {name} {tilt:.2f}° (true {truth:.2f}°)",
+            tilt,
+            f"IMU tilt of {name} {tilt['tilt_deg']:.2f}° (true {tilt['true_tilt_deg']:.2f}°)",
         )
 
 
@@ -105,7 +105,7 @@ class HoldStill:
 
     def feasible(self, situation: Situation) -> Feasibility:
         """Holding still needs no pose: always one option."""
-        return Feasibility((Option(),))
+        return Feasibility.one()
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Hold still; report the time held and the tool point's drift."""

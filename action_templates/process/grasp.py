@@ -37,7 +37,7 @@ class GraspGeophone:
         for face in robot.rack_faces(situation.base_pose):
             if not situation.reach(face + lift, down, FACE):
                 return Feasibility.no(unreachable(face + lift))
-        return Feasibility((Option(),))
+        return Feasibility.one()
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Grasp the geophone and lift it clear of the rack."""

@@ -91,7 +91,7 @@ class Withdraw:
 
     def feasible(self, situation: Situation) -> Feasibility:
         """Withdrawing needs no pose: the lift is straight up from where the spike is."""
-        return Feasibility((Option(),))
+        return Feasibility.one()
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Lift the spike clear of the soil."""

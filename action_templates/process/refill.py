@@ -27,7 +27,7 @@ class RefillRack:
 
     def feasible(self, situation: Situation) -> Feasibility:
         """Loading needs no pose: the lander's mechanism does it."""
-        return Feasibility((Option(),))
+        return Feasibility.one()
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Load the geophone."""

@@ -7,6 +7,15 @@ from dataclasses import dataclass
 from .base import Feasibility, Option, Outcome, Situation
 
 
+def tilt_reading(robot, name: str, samples: int) -> dict[str, float]:
+    """Return geophone ``name``'s tilt as its IMU reads it (averaged over ``samples``) and as
+    the simulator has it, degrees."""
+    return {
+        "tilt_deg": robot.imu_tilt_deg(name, samples),
+        "true_tilt_deg": robot.scene.geophones[name].tilt_deg(),
+    }
+
+
 class ReleaseAndCheckTilt:
     """Release (docking: cleanly; hand: with a kick), retreat, settle, read the IMU."""
 
@@ -29,15 +38,15 @@ class ReleaseAndCheckTilt:
 
     def feasible(self, situation: Situation) -> Feasibility:
         """Releasing needs no pose of its own: the retreat is straight up from where it is."""
-        return Feasibility((Option(),))
+        return Feasibility.one()
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Release and measure the tilt after settling."""
         robot, p = situation.robot, self.parameters
         name = robot.release_and_retreat(p.retreat_m, p.settle_s)
-        tilt = robot.imu_tilt_deg(name, p.samples)
-        truth = robot.scene.geophones[name].tilt_deg()
+        tilt = tilt_reading(robot, name, p.samples)
         return Outcome(
-            {"tilt_deg": tilt, "true_tilt_deg": truth},
-            f"released with {robot.scene.end_effector}; IMU tilt {tilt:.2f}° (true {truth:.2f}°)",
+            tilt,
+            f"released with {robot.scene.end_effector}; IMU tilt {tilt['tilt_deg']:.2f}° "
+            f"(true {tilt['true_tilt_deg']:.2f}°)",
         )
