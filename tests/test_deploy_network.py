@@ -155,16 +155,22 @@ def test_a_fault_of_the_world_fails_its_station_and_the_run_goes_on(tmp_path, mo
     assert (out / "map.png").exists() and (out / "report.md").exists()
 
 
-def test_a_bug_stops_the_run_with_exit_4_after_writing_what_it_reached(
-    tmp_path, monkeypatch, capsys
+@pytest.mark.parametrize(
+    ("error", "status", "said"),
+    [(KeyError("a programming error"), 4, "a programming error"), (KeyboardInterrupt(), 130, "")],
+    ids=["bug", "ctrl-c"],
+)
+def test_a_bug_or_ctrl_c_stops_the_run_after_writing_what_it_reached(
+    tmp_path, monkeypatch, capsys, error, status, said
 ):
-    _fail_second_insert(monkeypatch, KeyError("a programming error"))
+    _fail_second_insert(monkeypatch, error)
     out = tmp_path / "out"
-    assert main(["deploy-network", str(_small_layout(tmp_path)), "--out", str(out)]) == 4
+    assert main(["deploy-network", str(_small_layout(tmp_path)), "--out", str(out)]) == status
     err = capsys.readouterr().err
-    assert "Traceback" in err and "KeyError" in err
+    if status == 4:
+        assert "Traceback" in err and "KeyError" in err
     report = json.loads((out / "report.json").read_text())
-    assert "a programming error" in report["error"]
+    assert said in report["error"] and report["error"]
     g1, g2 = report["stations"]
     assert g1["ok"] and not g2["ok"]
     assert (out / "recording.rrd").stat().st_size > 10_000

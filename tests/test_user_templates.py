@@ -63,16 +63,15 @@ postconditions: ["site_error_mm <= site_tolerance_mm"]
 
 @pytest.fixture(scope="module")
 def apollo_with_user_templates(tmp_path_factory):
-    """Apollo with insert_careful, the example imaging template (asked for by the layout's
-    station goals) and a template nothing needs."""
+    """Apollo with insert_careful and every example YAML-only template, which the layout's
+    station goals ask for: a hover over the free site, an image, a pause, a second tilt
+    reading."""
     root = tmp_path_factory.mktemp("user")
     folder = root / "mine"
-    folder.mkdir()
+    shutil.copytree(EXAMPLES, folder)
     (folder / "insert_careful.yaml").write_text(INSERT_CAREFUL)
-    shutil.copy(EXAMPLES / "image_site.yaml", folder)
-    shutil.copy(EXAMPLES / "settle_pause.yaml", folder)
     data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
-    data["station_goals"] = ["imaged(s)"]
+    data["station_goals"] = ["imaged(s)", "verified(s)", "hovered(s)"]
     layout = root / "apollo_imaged.yaml"
     layout.write_text(yaml.safe_dump(data, sort_keys=False))
     out = root / "out"
@@ -102,7 +101,14 @@ def test_station_goals_image_every_station(apollo_with_user_templates):
     for station in report["stations"]:
         assert len(station["images"]) == 1 and Path(station["images"][0]).is_file()
     actions = [step["action"] for step in report["plan"]]
-    assert sum(a.startswith("image_site(") for a in actions) == 3
+    for template in ("image_site", "settle_pause", "check_tilt_again", "hover_over_site"):
+        assert sum(a.startswith(f"{template}(") for a in actions) == 3, template
+    steps = {step["action"]: step for step in report["plan"]}
+    second = steps["check_tilt_again(g1, site_G1)"]["measurements"]
+    assert second["tilt_deg"] < 7.0 and second["true_tilt_deg"] < 7.0
+    assert steps["settle_pause(rover, g1, site_G1)"]["measurements"]["held_s"] >= 2.0
+    hover = steps["hover_over_site(rover, site_G1)"]["measurements"]
+    assert hover["position_error_mm"] <= 2.0
 
 
 def test_an_unused_user_template_is_named_in_a_warning(tmp_path, capsys):

@@ -48,7 +48,7 @@ class NetworkTrial:
     @property
     def controller(self) -> str:
         """Return the layout's controller (rows are grouped by it)."""
-        return load_layout(self.layout_path).controller or "templates'"
+        return load_layout(self.layout_path).controller or "template's own"
 
     def run(self) -> dict[str, Any]:
         """Plan and deploy; return how many stations met their checks and the worst errors."""
@@ -84,7 +84,7 @@ class NetworkTrial:
         tilts = [s.tilt_deg for s in stations if s.tilt_deg is not None]
         return {
             "trial": self.trial,
-            "controller": layout.controller or "templates'",
+            "controller": layout.controller or "template's own",
             "end_effector": layout.end_effector,
             **{key: round(value, 6) for key, value in values.items()},
             "stations_ok": sum(s.ok for s in stations),

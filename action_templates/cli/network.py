@@ -136,7 +136,7 @@ def run_deploy_network(args: argparse.Namespace) -> int:
         observers.append(recorder)
     try:
         run = deploy_network(plan, registry, args.seed, observers, out)
-    except Exception as exc:  # a bug: write what the run reached, then stop with it
+    except BaseException as exc:  # a bug or Ctrl-C: write what the run reached, then stop
         run = getattr(exc, "partial_run", None)
         if run is not None:
             _write_outputs(run, out, None)

@@ -12,8 +12,9 @@ with the next station: nothing already measured is lost.
 
 A fault of the simulated world during a step (:class:`~..errors.ExecutionError`) fails that
 station, recorded, and the run goes on with the next. Any other exception is a bug: it is
-noted in ``NetworkRun.error`` and propagates, so that the caller can write what the run had
-reached and then stop with the traceback.
+noted in ``NetworkRun.error`` and propagates (with the run as its ``partial_run``), so that
+the caller can write what the run had reached and then stop with the traceback; so does an
+interruption (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -149,8 +150,9 @@ def deploy_network(
     executor = Executor(registry, robot, plan.sites, plan.settings, observers, output_dir)
     try:
         _run(plan, registry, executor, run)
-    except Exception as exc:  # a bug: say so in the run, then let it propagate
-        run.error = f"{type(exc).__name__}: {exc}"
+    except BaseException as exc:  # a bug, or Ctrl-C: say so in the run, then let it propagate
+        interrupted = isinstance(exc, KeyboardInterrupt)
+        run.error = "interrupted" if interrupted else f"{type(exc).__name__}: {exc}"
         exc.partial_run = run  # type: ignore[attr-defined]  # for the caller's report
         raise
     finally:
