@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import PlanningError
 from ..model.logic import State
 from ..network.layout import Layout
-from ..planning.planner import LANDER, ROVER, NetworkPlan, leg_actions
+from ..planning.planner import LANDER, ROVER, NetworkPlan, leg_actions, site_object
 from ..planning.steps import PlannedStep
 from ..robot.runtime import Robot
 from ..sim.scene import DeploymentScene
@@ -166,15 +166,11 @@ def _station_of(run: NetworkRun, step: PlannedStep) -> StationOutcome | None:
     (a drive from one site to another works for the one it goes to)."""
     by_name = {}
     for station in run.stations.values():
-        by_name[station.geophone] = by_name[_site(station)] = station
+        by_name[station.geophone] = by_name[site_object(station.name)] = station
     for _, name in reversed(step.action.binding):
         if name in by_name:
             return by_name[name]
     return None
-
-
-def _site(station: StationOutcome) -> str:
-    return f"site_{station.name}"
 
 
 def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: NetworkRun) -> None:
@@ -214,7 +210,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
         }
         recovery = None
         if station.attempts < MAX_ATTEMPTS and not result.fault:
-            places = sorted({_site(station), LANDER})
+            places = sorted({site_object(station.name), LANDER})
             actions = leg_actions(registry, plan.objects, places, [station.geophone])
             try:
                 recovery = executor.replan(

@@ -69,6 +69,7 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
         )
     return {
         "network": layout.name,
+        "description": layout.description,
         "body": layout.body,
         "layout": str(layout.path),
         "end_effector": layout.end_effector,
@@ -107,6 +108,7 @@ def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
     lines = [
         f"# As-built report: {data['network']}",
         "",
+        *([data["description"], ""] if data["description"] else []),
         f"Body: {data['body']}; end effector: {data['end_effector']}; controller: "
         f"{data['controller']}; tolerances: distance {data['tolerances']['distance_m']} m, "
         f"tilt {data['tolerances']['tilt_deg']}°. Result: **{'OK' if data['ok'] else 'FAILED'}**"

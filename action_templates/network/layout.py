@@ -102,6 +102,7 @@ class Layout:
     path: Path
     origin: dict[str, Any] | None = None
     lines: dict[str, int] = field(default_factory=dict)
+    description: str = ""
     station_goals: tuple[str, ...] = ()
     goals: tuple[str, ...] = ()
     goal_lines: dict[str, int] = field(default_factory=dict)
@@ -267,6 +268,7 @@ def layout_from_document(doc: Document) -> Layout:
     rover = data.get("rover", {})
     return Layout(
         name=data["name"],
+        description=data.get("description", ""),
         body=data["body"],
         seed=int(data.get("seed", 0)),
         terrain=terrain,
