@@ -72,7 +72,8 @@ def test_golden_section_finds_the_minimum_of_a_dense_scan(alpha, delta, phi, wei
     scan = np.linspace(max(lo, 0.05), hi - 0.05, 4000)
     values = [np.dot(weights, hand_factors(alpha, delta, phi, b)) for b in scan]
     best = float(critical_beta_deg(alpha, delta, phi, weights=weights)[0])
-    assert np.dot(weights, hand_factors(alpha, delta, phi, best)) <= min(values) * (1 + 1e-9)
+    lowest = min(values)  # may be negative where the adhesion term's N factor is
+    assert np.dot(weights, hand_factors(alpha, delta, phi, best)) <= lowest + 1e-9 * abs(lowest)
 
 
 def test_no_wedge_when_angles_sum_past_180():
