@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -86,6 +86,7 @@ CONTROLLER_STYLES = {
     "state_space": ("tab:blue", ":"),
     "impedance": ("tab:red", "--"),
     "impedance_ff": ("tab:green", "-."),
+    "impedance_aff": ("tab:purple", "-"),
 }
 
 
@@ -100,6 +101,7 @@ class TracePanel:
     measured_depth_m: dict[str, NDArray[np.float64]]
     soil_force_n: dict[str, NDArray[np.float64]]
     spring_force_n: dict[str, NDArray[np.float64]]
+    housing_force_n: dict[str, NDArray[np.float64]] = field(default_factory=dict)
 
 
 def plot_depth_tracking(panels: Sequence[TracePanel], path: str | Path) -> Path:
@@ -124,8 +126,10 @@ def plot_depth_tracking(panels: Sequence[TracePanel], path: str | Path) -> Path:
 def plot_soil_forces(panels: Sequence[TracePanel], path: str | Path) -> Path:
     """Save the soil reaction force against time per soil, like the paper's Fig. 7.
 
-    Dotted: the part of the soil force the impedance spring carries once the feed-forward
-    has taken its share, the force the paper shows near zero."""
+    Solid: the soil's force on the spike. Dotted: the part of the soil's push the impedance
+    spring carries once the feed-forward has taken its share, the force the paper shows near
+    zero. Dashed, where there is any: the surface's force on the housing of a spike pushed
+    past its length — kept apart so that it does not pass for soil resistance."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.2), squeeze=False)
     for ax, panel in zip(axes[0], panels, strict=True):
@@ -136,6 +140,11 @@ def plot_soil_forces(panels: Sequence[TracePanel], path: str | Path) -> Path:
             color, _ = CONTROLLER_STYLES.get(name, ("0.3", "-"))
             label = f"{name}: $f_{{e,3}} - f_{{d,3}}$ (spring)"
             ax.plot(panel.time_s[name], force, ":", color=color, lw=1.2, label=label)
+        for name, force in panel.housing_force_n.items():
+            if force.max(initial=0.0) > 0.0:
+                color, _ = CONTROLLER_STYLES.get(name, ("0.3", "-"))
+                label = f"{name}: housing on the surface"
+                ax.plot(panel.time_s[name], force, "--", color=color, lw=1.0, label=label)
         ax.set_title(panel.soil)
         ax.set_xlabel("time [s]")
         ax.grid(True, alpha=0.3)

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from action_templates.cli import main
+from action_templates.control import CONTROLLER_NAMES as CONTROLLERS
 from action_templates.experiment.identify import identify
 from action_templates.experiment.suite import METRIC_COLUMNS, SuiteSettings, soil_truth
 from action_templates.soil.parameters import resolve_soil
@@ -26,15 +27,17 @@ def _metrics(out: Path) -> dict[tuple[str, str], dict[str, float]]:
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     assert tuple(rows[0]) == METRIC_COLUMNS
     return {
-        (r["soil"], r["controller"]): {k: float(v) for k, v in r.items() if k.endswith(("mm", "n"))}
+        (r["soil"], r["controller"], float(r["target_mm"])): {
+            k: float(v) for k, v in r.items() if k.endswith(("mm", "n"))
+        }
         for r in rows
     }
 
 
 def test_suite_writes_metrics_traces_and_figures(suite_run: Path):
     metrics = _metrics(suite_run)
-    assert len(metrics) == 9
-    assert len(list((suite_run / "traces").glob("*.csv"))) == 9
+    assert len(metrics) == 3 * 4 * 2  # soils × controllers × targets (70, 90 mm)
+    assert len(list((suite_run / "traces").glob("*.csv"))) == 24
     for name in ("fig6.png", "fig7.png"):
         assert (suite_run / name).stat().st_size > 20_000
 
@@ -43,14 +46,14 @@ def test_the_experiment_can_be_recorded(suite_run: Path):
     from action_templates.recording.rerun_recorder import read_series
 
     series = read_series(suite_run / "experiment.rrd")
-    depth = series["/insertion/depth/clay_particles/impedance_ff/measured_depth_m"]
+    depth = series["/insertion/depth/clay_particles/impedance_ff/90mm/measured_depth_m"]
     assert len(depth[0]) > 3000 and abs(depth[1].max() - 0.09) < 0.003
-    assert "/insertion/force/basalt_rocks/state_space/soil_force_n" in series
+    assert "/insertion/force/basalt_rocks/state_space/70mm/soil_force_n" in series
 
 
 @pytest.mark.parametrize("soil", ["basalt_rocks", "clay_particles", "martian_simulant"])
 def test_paper_figures_hold_where_the_physics_gives_them(suite_run: Path, soil: str):
-    m = _metrics(suite_run)
+    m = {(s, c): v for (s, c, target), v in _metrics(suite_run).items() if target == 90.0}
     ff, plain, stiff = m[(soil, "impedance_ff")], m[(soil, "impedance")], m[(soil, "state_space")]
     assert ff["steady_state_error_mm"] < 3.0  # the paper's figure
     assert stiff["steady_state_error_mm"] < 1.0
@@ -60,6 +63,19 @@ def test_paper_figures_hold_where_the_physics_gives_them(suite_run: Path, soil: 
         # Smooth soils: the feed-forward carries the soil, the spring almost nothing.
         assert plain["steady_state_error_mm"] >= 3 * ff["steady_state_error_mm"]
         assert ff["mean_spring_force_n"] < 0.25 * ff["mean_force_n"]
+
+
+@pytest.mark.parametrize("soil", ["clay_particles", "martian_simulant"])
+@pytest.mark.parametrize("target", [70.0, 90.0])
+def test_errors_are_signed_and_the_housing_kept_apart(suite_run: Path, soil: str, target: float):
+    m = _metrics(suite_run)
+    plain = m[(soil, "impedance", target)]
+    assert plain["signed_error_mm"] < -1.0  # plain impedance stops short: negative
+    assert plain["steady_state_error_mm"] == pytest.approx(-plain["signed_error_mm"], abs=1e-3)
+    adaptive = m[(soil, "impedance_aff", target)]
+    assert abs(adaptive["signed_error_mm"]) <= 0.5  # the adaptive feed-forward's aim
+    if target == 70.0:  # short of full depth nothing touches the housing
+        assert all(m[(soil, c, 70.0)]["peak_housing_force_n"] == 0.0 for c in CONTROLLERS)
 
 
 @pytest.mark.parametrize("soil", ["clay_particles", "martian_simulant"])

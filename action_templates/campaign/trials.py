@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
+from ..control import FEED_FORWARD_CONTROLLERS
 from ..execution.network import deploy_network
 from ..experiment.insertion import InsertionSettings, run_insertion
 from ..network.layout import distance, load_layout
@@ -125,7 +126,7 @@ def run_insertion_trial(spec: InsertionTrial) -> dict[str, Any]:
     result = run_insertion(
         spec.controller,
         truth,
-        controller_law(soil) if spec.controller == "impedance_ff" else None,
+        controller_law(soil) if spec.controller in FEED_FORWARD_CONTROLLERS else None,
         settings,
     )
     m = result.metrics

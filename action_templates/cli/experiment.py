@@ -6,13 +6,22 @@ import argparse
 from pathlib import Path
 
 from ..control import CONTROLLER_NAMES as CONTROLLERS
+from ..control import FEED_FORWARD_CONTROLLERS as FEED_FORWARD
 from ..errors import InputError
 from ..experiment import DEFAULT_VELOCITIES_M_S
 from ..experiment.identify import identify
-from ..experiment.suite import SuiteSettings, format_table, run_suite, soil_truth, write_outputs
+from ..experiment.suite import (
+    DEFAULT_TARGETS_M,
+    SuiteSettings,
+    format_table,
+    run_suite,
+    soil_truth,
+    write_outputs,
+)
 from ..plots import TracePanel, plot_depth_tracking, plot_soil_forces
 from ..progress import ProgressBar
 from ..recording.rerun_recorder import RerunRecorder
+from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, resolve_soil
 from ..soil.truth import TRUTH_BUILDERS
@@ -62,6 +71,14 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="the feed-forward's soil model (default: Table 1's C1, C2, else the preferred)",
     )
     experiment.add_argument(
+        "--depth-mm",
+        nargs="+",
+        type=float,
+        default=[1000 * d for d in DEFAULT_TARGETS_M],
+        metavar="MM",
+        help="insertion targets below the surface, mm, each ≤ the 90 mm spike (70 90)",
+    )
+    experiment.add_argument(
         "--record",
         type=Path,
         metavar="FILE.rrd",
@@ -105,6 +122,10 @@ def _check_mismatch(value: float) -> None:
 def run_experiment(args: argparse.Namespace) -> int:
     """Run the suite, write its outputs and print the table."""
     _check_mismatch(args.mismatch)
+    if not all(0 < d <= 1000 * SPIKE_LENGTH_M for d in args.depth_mm):
+        raise InputError(
+            "--depth-mm", None, "depth_mm", f"targets must lie in (0, 90] mm, got {args.depth_mm}"
+        )
     soils = [resolve_soil(name) for name in args.soils]
     settings = SuiteSettings(
         controllers=tuple(args.controllers),
@@ -112,13 +133,16 @@ def run_experiment(args: argparse.Namespace) -> int:
         mismatch=args.mismatch,
         ff_model=args.ff_model,
         seed=args.seed,
+        targets_m=tuple(d / 1000.0 for d in args.depth_mm),
     )
     runs = run_suite(soils, settings, ProgressBar("experiment"))
     paths = write_outputs(runs, args.out)
     panels = []
+    full = max(settings.targets_m)  # the figures show the paper's full-depth insertion
     for soil in soils:
-        mine = [run for run in runs if run.soil == soil.name]
+        mine = [run for run in runs if run.soil == soil.name and run.target_m == full]
         first = mine[0].result.trace
+        forced = [r for r in mine if r.result.controller in ("state_space", *FEED_FORWARD)]
         panels.append(
             TracePanel(
                 soil.name,
@@ -126,16 +150,15 @@ def run_experiment(args: argparse.Namespace) -> int:
                 first.desired_depth_m,
                 first.time_s,
                 {r.result.controller: r.result.trace.measured_depth_m for r in mine},
+                {r.result.controller: r.result.trace.soil_force_n for r in forced},
                 {
                     r.result.controller: r.result.trace.soil_force_n
+                    + r.result.trace.housing_force_n
+                    + r.result.trace.feed_forward_n
                     for r in mine
-                    if r.result.controller in ("state_space", "impedance_ff")
+                    if r.result.controller in FEED_FORWARD
                 },
-                {
-                    r.result.controller: r.result.trace.soil_force_n + r.result.trace.feed_forward_n
-                    for r in mine
-                    if r.result.controller == "impedance_ff"
-                },
+                {r.result.controller: r.result.trace.housing_force_n for r in forced},
             )
         )
     plot_depth_tracking(panels, args.out / "fig6.png")
@@ -148,9 +171,8 @@ def run_experiment(args: argparse.Namespace) -> int:
     if args.record:
         with RerunRecorder(args.record, "experiment") as recorder:
             for run in runs:
-                recorder.log_trace(
-                    f"{run.soil}/{run.result.controller}", run.result.trace.columns()
-                )
+                label = f"{run.soil}/{run.result.controller}/{1000 * run.target_m:.0f}mm"
+                recorder.log_trace(label, run.result.trace.columns())
         print(f"wrote {args.record}")
     return 0
 

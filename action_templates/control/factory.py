@@ -1,26 +1,32 @@
-"""Build a controller by name: ``state_space``, ``impedance`` or ``impedance_ff``."""
+"""Build a controller by name: ``state_space``, ``impedance``, ``impedance_ff`` or
+``impedance_aff``."""
 
 from __future__ import annotations
 
 from ..soil.tabulated import TabulatedForce
-from . import CONTROLLER_NAMES
-from .feed_forward import SoilFeedForward
+from . import CONTROLLER_NAMES, FEED_FORWARD_CONTROLLERS
+from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .impedance import ImpedanceController, ImpedanceGains
 from .state import Vector
 from .state_space import StateSpaceController
 
 
 def make_controller(
-    name: str, posture: Vector, feed_forward_law: TabulatedForce | None, surface_z: float
+    name: str,
+    posture: Vector,
+    feed_forward_law: TabulatedForce | None,
+    surface_z: float,
+    gains: ImpedanceGains | None = None,
 ) -> StateSpaceController | ImpedanceController:
-    """Return the controller ``name`` (``state_space``, ``impedance``, ``impedance_ff``)."""
+    """Return the controller ``name``; ``gains`` (impedance only) default to the paper's."""
+    if name not in CONTROLLER_NAMES:
+        raise ValueError(f"unknown controller {name!r} (known: {', '.join(CONTROLLER_NAMES)})")
     if name == "state_space":
         return StateSpaceController(posture)
-    if name not in ("impedance", "impedance_ff"):
-        raise ValueError(f"unknown controller {name!r} (known: {', '.join(CONTROLLER_NAMES)})")
     feed_forward = None
-    if name == "impedance_ff":
+    if name in FEED_FORWARD_CONTROLLERS:
         if feed_forward_law is None:
-            raise ValueError("impedance_ff needs a feed-forward force law")
-        feed_forward = SoilFeedForward(feed_forward_law, surface_z)
-    return ImpedanceController(posture, ImpedanceGains(), feed_forward)
+            raise ValueError(f"{name} needs a feed-forward force law")
+        kind = SoilFeedForward if name == "impedance_ff" else AdaptiveFeedForward
+        feed_forward = kind(feed_forward_law, surface_z)
+    return ImpedanceController(posture, gains or ImpedanceGains(), feed_forward)

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .damping import cartesian_inertia, double_diagonal_damping
-from .feed_forward import SoilFeedForward
+from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .geometry import orientation_error
 from .state import CartesianTarget, ControlOutput, RobotState, Vector
 
@@ -89,15 +89,18 @@ class ImpedanceController:
 
     posture: Vector
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
-    feed_forward: SoilFeedForward | None = None
+    feed_forward: SoilFeedForward | AdaptiveFeedForward | None = None
 
     @property
     def name(self) -> str:
-        """Return ``impedance_ff`` with a feed-forward, else ``impedance``."""
-        return "impedance" if self.feed_forward is None else "impedance_ff"
+        """Return ``impedance``, or the name its feed-forward gives (``impedance_ff``,
+        ``impedance_aff``)."""
+        return "impedance" if self.feed_forward is None else self.feed_forward.controller_name
 
     def reset(self) -> None:
-        """Nothing to reset: the controller has no internal state."""
+        """Start the feed-forward's estimate again, if it has one."""
+        if self.feed_forward is not None:
+            self.feed_forward.reset()
 
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
@@ -119,7 +122,7 @@ class ImpedanceController:
         )
         feed_z = 0.0
         if self.feed_forward is not None:
-            feed_z = self.feed_forward.force_z(target.position[2])
+            feed_z = self.feed_forward.force_z(target.position[2], state)
             wrench[2] += feed_z
         torque = joint_torque(
             state,

@@ -16,7 +16,8 @@ class RobotState:
 
     ``jacobian`` is 6 × n, linear rows over angular rows, for the tool point (m/rad per rad);
     ``bias_torque`` (N·m) holds gravity, Coriolis and centrifugal torques and the known
-    payload's weight: the torque that keeps the arm where it is.
+    payload's weight: the torque that keeps the arm where it is. ``tool_force_z`` is the
+    vertical force the wrist's sensor reads, tared for the payload (N, up positive).
     """
 
     q: Vector
@@ -26,6 +27,7 @@ class RobotState:
     jacobian: Vector
     mass_matrix: Vector
     bias_torque: Vector
+    tool_force_z: float = 0.0
 
     @property
     def twist(self) -> Vector:

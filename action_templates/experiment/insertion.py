@@ -64,9 +64,11 @@ class InsertionSettings:
 class InsertionTrace:
     """Sampled signals of one trial at 1 kHz (depths in m, forces in N, upward positive).
 
-    ``soil_force_n`` is the plant's vertical force on the spike (the truth);
-    ``measured_force_n`` is what the force sensor in the docking interface reads, tared for
-    the geophone's weight, plus the sensor noise: it also feels the geophone's inertia.
+    ``soil_force_n`` is the plant's vertical force on the spike (the truth) and
+    ``housing_force_n`` the surface's on the housing, once a spike pushed past its length
+    brings it down; ``measured_force_n`` is what the force sensor in the docking interface
+    reads, tared for the geophone's weight, plus the sensor noise: it feels both, and the
+    geophone's inertia.
     """
 
     time_s: Vector
@@ -76,6 +78,7 @@ class InsertionTrace:
     soil_force_n: Vector
     measured_force_n: Vector
     feed_forward_n: Vector
+    housing_force_n: Vector
 
     def columns(self) -> dict[str, Vector]:
         """Return the signals by column name, for CSV."""
@@ -84,14 +87,24 @@ class InsertionTrace:
 
 @dataclass(frozen=True)
 class InsertionMetrics:
-    """The figures of one trial, as in ``metrics.csv``."""
+    """The figures of one trial, as in ``metrics.csv`` (mm, N).
+
+    ``signed_error_mm`` is the mean of measured − desired depth at rest: positive when the
+    spike went too deep (over-insertion), negative when it stopped short;
+    ``steady_state_error_mm`` its size. Forces on the spike (``peak_force_n``,
+    ``mean_force_n``) leave the housing's contact out (``peak_housing_force_n``);
+    ``mean_spring_force_n`` is what the impedance spring carried, |f_e,3 − f_d,3|, with
+    everything the soil pushed back.
+    """
 
     steady_state_error_mm: float
+    signed_error_mm: float
     max_tracking_error_mm: float
     depth_reached_mm: float
     peak_force_n: float
     mean_force_n: float
     mean_spring_force_n: float
+    peak_housing_force_n: float
 
 
 @dataclass(frozen=True)
@@ -109,20 +122,24 @@ class InsertionResult:
 def metrics_of(trace: InsertionTrace, settings: InsertionSettings) -> InsertionMetrics:
     """Compute the trial's figures from its trace."""
     t = trace.time_s
-    error = np.abs(trace.desired_depth_m - trace.measured_depth_m)
+    signed = trace.measured_depth_m - trace.desired_depth_m
     start, end = settings.settle_s, settings.settle_s + settings.move.duration_s
     moving = (t >= start) & (t <= end)
     steady = t >= t[-1] - settings.steady_window_s
     inside = (t >= start) & (trace.true_depth_m > 0.0)
     soil = trace.soil_force_n[inside]
-    spring = np.abs(soil + trace.feed_forward_n[inside])  # |f_e,3 − f_d,3|, f_d,3 ≤ 0
+    pushed_back = soil + trace.housing_force_n[inside]
+    spring = np.abs(pushed_back + trace.feed_forward_n[inside])  # |f_e,3 − f_d,3|, f_d,3 ≤ 0
+    steady_signed = float(signed[steady].mean())
     return InsertionMetrics(
-        steady_state_error_mm=1000.0 * float(error[steady].mean()),
-        max_tracking_error_mm=1000.0 * float(error[moving].max()),
+        steady_state_error_mm=1000.0 * abs(steady_signed),
+        signed_error_mm=1000.0 * steady_signed,
+        max_tracking_error_mm=1000.0 * float(np.abs(signed[moving]).max()),
         depth_reached_mm=1000.0 * float(trace.measured_depth_m[steady].mean()),
         peak_force_n=float(soil.max(initial=0.0)),
         mean_force_n=float(soil.mean()) if soil.size else 0.0,
         mean_spring_force_n=float(spring.mean()) if spring.size else 0.0,
+        peak_housing_force_n=float(trace.housing_force_n.max(initial=0.0)),
     )
 
 
@@ -161,7 +178,7 @@ def run_insertion(
         move = settings.move
         duration = settings.settle_s + move.duration_s + settings.hold_s
         steps = round(duration / robot.scene.timestep_s)
-        rows = np.zeros((steps, 7))
+        rows = np.zeros((steps, 8))
         down = np.array([0.0, 0.0, -1.0])
         noise = rng.normal(0.0, settings.force_noise_n, steps)
 
@@ -179,6 +196,7 @@ def run_insertion(
                 plant.state.vertical_force_n,
                 robot.sensed_force_z() + noise[i],
                 output.feed_forward_z,
+                plant.state.housing_force_n,
             )
             if on_step is not None and i % 100 == 0:
                 on_step(i / steps)

@@ -12,11 +12,12 @@ from __future__ import annotations
 import csv
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from ..control import FEED_FORWARD_CONTROLLERS
 from ..soil.empirical import EmpiricalModel
 from ..soil.models import build_model
 from ..soil.parameters import Soil
@@ -29,13 +30,19 @@ from .insertion import CONTROLLERS, InsertionResult, InsertionSettings, run_inse
 METRIC_COLUMNS = (
     "soil",
     "controller",
+    "target_mm",
     "steady_state_error_mm",
+    "signed_error_mm",
     "max_tracking_error_mm",
     "depth_reached_mm",
     "peak_force_n",
     "mean_force_n",
     "mean_spring_force_n",
+    "peak_housing_force_n",
 )
+#: The suite's insertion targets, m: short of full depth, where an over-pushing feed-forward
+#: shows, and the paper's full 90 mm, where the housing stops it.
+DEFAULT_TARGETS_M = (0.07, 0.09)
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,7 @@ class SuiteSettings:
     ff_model: str = "default"
     seed: int = 0
     insertion: InsertionSettings = field(default_factory=InsertionSettings)
+    targets_m: tuple[float, ...] = DEFAULT_TARGETS_M
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,7 @@ class SuiteRun:
     truth: PlantTruth
     feed_forward: str
     result: InsertionResult
+    target_m: float
 
 
 def soil_truth(soil: Soil, settings: SuiteSettings) -> PlantTruth:
@@ -87,15 +96,16 @@ def run_suite(
     settings: SuiteSettings,
     progress: Callable[[str, float], None] | None = None,
 ) -> list[SuiteRun]:
-    """Run every controller on every soil."""
+    """Run every controller on every soil to every target depth."""
     runs = []
-    total = len(soils) * len(settings.controllers)
+    cases = [(t, c) for t in settings.targets_m for c in settings.controllers]
+    total = len(soils) * len(cases)
     for i, soil in enumerate(soils):
         truth = soil_truth(soil, settings)
         law, law_text = feed_forward_law(soil, truth, settings)
-        for j, controller in enumerate(settings.controllers):
-            done = i * len(settings.controllers) + j
-            label = f"{soil.name}/{controller}"
+        for j, (target, controller) in enumerate(cases):
+            done = i * len(cases) + j
+            label = f"{soil.name}/{controller}/{1000 * target:.0f} mm"
 
             def report(fraction: float, label: str = label, done: int = done) -> None:
                 if progress is not None:
@@ -104,11 +114,11 @@ def run_suite(
             result = run_insertion(
                 controller,
                 truth,
-                law if controller == "impedance_ff" else None,
-                settings.insertion,
+                law if controller in FEED_FORWARD_CONTROLLERS else None,
+                replace(settings.insertion, depth_m=target),
                 on_step=report,
             )
-            runs.append(SuiteRun(soil.name, truth, law_text, result))
+            runs.append(SuiteRun(soil.name, truth, law_text, result, target))
     if progress is not None:
         progress("done", 1.0)
     return runs
@@ -117,7 +127,12 @@ def run_suite(
 def metric_rows(runs: Sequence[SuiteRun]) -> list[dict[str, object]]:
     """Return one ``metrics.csv`` row per run."""
     return [
-        {"soil": run.soil, "controller": run.result.controller, **asdict(run.result.metrics)}
+        {
+            "soil": run.soil,
+            "controller": run.result.controller,
+            "target_mm": round(1000 * run.target_m, 1),
+            **asdict(run.result.metrics),
+        }
         for run in runs
     ]
 
@@ -134,10 +149,12 @@ def write_outputs(runs: Sequence[SuiteRun], out: Path) -> list[Path]:
             writer.writerow({k: f"{v:.4f}" if isinstance(v, float) else v for k, v in row.items()})
     paths = [metrics]
     for run in runs:
-        path = out / "traces" / f"{run.soil}_{run.result.controller}.csv"
+        target = f"{1000 * run.target_m:.0f}mm"
+        path = out / "traces" / f"{run.soil}_{run.result.controller}_{target}.csv"
         columns = run.result.trace.columns()
         with path.open("w", newline="", encoding="utf-8") as f:
             f.write(f"# soil: {run.soil}\n# controller: {run.result.controller}\n")
+            f.write(f"# target_m: {run.target_m}\n")
             f.write(f"# plant: {run.truth.description}\n# feed_forward: {run.feed_forward}\n")
             writer = csv.writer(f)
             writer.writerow(columns)
@@ -153,17 +170,20 @@ def format_table(runs: Sequence[SuiteRun]) -> str:
     headers = (
         "soil",
         "controller",
-        "ss err mm",
+        "target mm",
+        "|err| mm",
+        "err mm",
         "max err mm",
         "depth mm",
         "peak N",
         "mean N",
         "spring N",
+        "housing N",
     )
-    lines = ["".join(f"{h:<18}" if k < 2 else f"{h:>12}" for k, h in enumerate(headers))]
+    lines = ["".join(f"{h:<18}" if k < 2 else f"{h:>11}" for k, h in enumerate(headers))]
     for row in metric_rows(runs):
         values = list(row.values())
         text = f"{values[0]:<18}{values[1]:<18}"
-        text += "".join(f"{v:12.3f}" for v in values[2:])
+        text += "".join(f"{v:11.3f}" for v in values[2:])
         lines.append(text)
     return "\n".join(lines)

@@ -19,6 +19,7 @@ SERIES = (
     "true_depth_m",
     "soil_force_n",
     "feed_forward_n",
+    "housing_force_n",
 )
 
 
@@ -99,6 +100,7 @@ class Insert:
                     plant.depth_m,
                     plant.state.vertical_force_n,
                     -output.feed_forward_z,
+                    plant.state.housing_force_n,
                 )
             )
 

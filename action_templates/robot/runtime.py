@@ -186,8 +186,11 @@ class Robot:
 
     # -- the loop --------------------------------------------------------------------------
     def robot_state(self) -> RobotState:
-        """Return the controller's view of the arm at the tool point, in the believed world."""
+        """Return the controller's view of the arm at the tool point, in the believed world,
+        with the wrist sensor's tared vertical force."""
         state = self.scene.arm.robot_state(self.tool_point())
+        if self.held is not None:
+            state = dataclasses.replace(state, tool_force_z=self.sensed_force_z())
         if not self.odometry_error.any():
             return state
         return dataclasses.replace(state, position=self.to_belief(state.position))

@@ -59,7 +59,8 @@ class PlantState:
     hole_depth_m: float = 0.0
     rest_point: Vector | None = None
     rest_axis: Vector | None = None
-    vertical_force_n: float = 0.0
+    vertical_force_n: float = 0.0  # the soil's upward force on the spike, N
+    housing_force_n: float = 0.0  # the surface's upward force on the housing, N
     depth_m: float = 0.0
 
 
@@ -112,7 +113,7 @@ class SoilPlant:
         depth = self.surface_z - float(tip[2])
         state.depth_m = depth
         if depth <= 0.0:
-            state.vertical_force_n = 0.0
+            state.vertical_force_n = state.housing_force_n = 0.0
             return
         linear, angular = geophone.velocity()
         body, client = geophone.body, geophone.client
@@ -123,17 +124,18 @@ class SoilPlant:
         state.hole_depth_m = max(state.hole_depth_m, depth - yield_force / k)
         sinking = -float(linear[2])
         elastic = k * (depth - state.hole_depth_m) + self._vertical_damping * sinking
-        force_z = min(max(elastic, 0.0), yield_force)
+        spike_force = min(max(elastic, 0.0), yield_force)
         # Past the spike's length the housing rests on the surface: a stiff elastic contact.
         spike = self.geophone.geometry.spike_length_m
         embedded = min(depth, spike)
+        housing = 0.0
         if depth > spike:
-            force_z += max(0.0, k * (depth - spike) + self._vertical_damping * sinking)
-        state.vertical_force_n = force_z
+            housing = max(0.0, k * (depth - spike) + self._vertical_damping * sinking)
+        state.vertical_force_n, state.housing_force_n = spike_force, housing
         pybullet.applyExternalForce(
             body,
             -1,
-            [0.0, 0.0, force_z],
+            [0.0, 0.0, spike_force + housing],
             tip.tolist(),
             pybullet.WORLD_FRAME,
             physicsClientId=client,

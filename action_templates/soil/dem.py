@@ -57,12 +57,28 @@ class DemSettings:
     surface_cells: int = 5
     start_clearance_m: float = 0.001
     record_every_steps: int = 50
+    #: Rolling resistance coefficient η_r of the contacts (0: spheres roll freely), and the
+    #: rolling stiffness as a multiple of the shear stiffness (YADE's etaRoll, alphaKr).
+    rolling_resistance: float = 0.0
+    rolling_stiffness: float = 2.0
+    #: Included angle of the spike's conical tip, degrees (0: a flat tip).
+    tip_angle_deg: float = 0.0
+    #: Depth counted from the bed's ``surface`` or from the first ``contact`` (force above
+    #: ``contact_force_n``), as the robot finds the surface.
+    depth_origin: str = "surface"
+    contact_force_n: float = 0.05
 
     def __post_init__(self) -> None:
         if self.depth_max_m > self.spike_length_m:
             raise ValueError("depth_max_m exceeds the spike length")
         if min(self.box_m) <= 0 or not 0 < self.packing_fraction < 0.74:
             raise ValueError("box_m must be positive and packing_fraction in (0, 0.74)")
+        if self.rolling_resistance < 0 or self.rolling_stiffness <= 0:
+            raise ValueError("rolling_resistance must be ≥ 0 and rolling_stiffness > 0")
+        if not 0 <= self.tip_angle_deg < 180:
+            raise ValueError("tip_angle_deg must lie in [0, 180)")
+        if self.depth_origin not in ("surface", "contact"):
+            raise ValueError("depth_origin must be 'surface' or 'contact'")
 
 
 def sphere_count(soil: Soil, settings: DemSettings) -> int:

@@ -6,9 +6,16 @@ in N, time in s, pressure in Pa, density in kg/m³.
 
 The model (paper Sec. 3.3): spheres with radii uniform in the soil's grain-size range are
 dropped into an open facet box and settle under the soil's gravity (Cundall non-viscous
-damping, FrictMat with the Cundall-Strack linear contact law). A rigid facet cylinder with a
-closed tip, the geophone spike, then moves down at constant speed (TranslationEngine) and the
-vertical component of the contact forces on its facets is summed at every record.
+damping, the Cundall-Strack linear contact law). With ``rolling_resistance`` > 0 the contacts
+also resist rolling (CohFrictMat without cohesion, its moment law with ``etaRoll``, the
+rolling stiffness ``alphaKr`` times the shear stiffness): a sphere standing for an angular
+grain cannot roll freely out of the spike's way (Iwashita and Oda's rolling-resistance
+model, as YADE implements it). A rigid facet cylinder, the geophone spike, then moves down at
+constant speed (TranslationEngine); its tip is flat or, with ``tip_angle_deg`` > 0, a cone
+of that included angle. The vertical component of the contact forces on its facets is summed
+at every record. The depth is counted from the surface (mean of the highest sphere tops) or,
+with ``depth_origin: contact``, from the first record where the force exceeds
+``contact_force_n`` (the robot finds the surface the same way).
 
 Progress is printed to stdout as ``PROGRESS <phase> <fraction>`` lines; the trace is written as
 CSV with ``# key: value`` header lines that hold every parameter and the YADE version.
@@ -24,13 +31,18 @@ from yade.config import version as yade_version
 from yade.wrapper import (
     Bo1_Facet_Aabb,
     Bo1_Sphere_Aabb,
+    CohFrictMat,
     ForceResetter,
     FrictMat,
     Ig2_Facet_Sphere_ScGeom,
+    Ig2_Facet_Sphere_ScGeom6D,
     Ig2_Sphere_Sphere_ScGeom,
+    Ig2_Sphere_Sphere_ScGeom6D,
     InsertionSortCollider,
     InteractionLoop,
+    Ip2_CohFrictMat_CohFrictMat_CohFrictPhys,
     Ip2_FrictMat_FrictMat_FrictPhys,
+    Law2_ScGeom6D_CohFrictPhys_CohesionMoment,
     Law2_ScGeom_FrictPhys_CundallStrack,
     NewtonIntegrator,
     PyRunner,
@@ -50,30 +62,33 @@ def progress(phase, fraction):
 box_x, box_y, box_z = params["box_m"]
 r_min = params["grain_diameter_m"][0] / 2.0
 r_max = params["grain_diameter_m"][1] / 2.0
-grain = O.materials.append(
-    FrictMat(
+rolling = params["rolling_resistance"]
+
+
+def material(density, friction_deg):
+    """Return a material id: frictional, and resisting rolling when asked (no cohesion)."""
+    common = dict(
         young=params["young_pa"],
         poisson=params["poisson"],
-        density=params["grain_density_kg_m3"],
-        frictionAngle=math.radians(params["friction_angle_deg"]),
+        density=density,
+        frictionAngle=math.radians(friction_deg),
     )
-)
-spike_mat = O.materials.append(
-    FrictMat(
-        young=params["young_pa"],
-        poisson=params["poisson"],
-        density=7800.0,
-        frictionAngle=math.radians(params["soil_tool_friction_deg"]),
-    )
-)
-wall_mat = O.materials.append(
-    FrictMat(
-        young=params["young_pa"],
-        poisson=params["poisson"],
-        density=7800.0,
-        frictionAngle=math.radians(params["friction_angle_deg"]),
-    )
-)
+    if rolling > 0:
+        return O.materials.append(
+            CohFrictMat(
+                isCohesive=False,
+                momentRotationLaw=True,
+                etaRoll=rolling,
+                alphaKr=params["rolling_stiffness"],
+                **common,
+            )
+        )
+    return O.materials.append(FrictMat(**common))
+
+
+grain = material(params["grain_density_kg_m3"], params["friction_angle_deg"])
+spike_mat = material(7800.0, params["soil_tool_friction_deg"])
+wall_mat = material(7800.0, params["friction_angle_deg"])
 
 # Open-topped box: walls -x, +x, -y, +y and the floor; the cloud is generated up to a height
 # that holds the loose spheres, and the walls reach that high so that none escapes.
@@ -99,14 +114,22 @@ cloud.toSimulation(material=grain)
 sphere_ids = [b.id for b in O.bodies if isinstance(b.shape, utils.Sphere)]
 
 gravity = params["gravity_m_s2"]
-O.engines = [
-    ForceResetter(),
-    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()]),
-    InteractionLoop(
+if rolling > 0:
+    loop = InteractionLoop(
+        [Ig2_Sphere_Sphere_ScGeom6D(), Ig2_Facet_Sphere_ScGeom6D()],
+        [Ip2_CohFrictMat_CohFrictMat_CohFrictPhys()],
+        [Law2_ScGeom6D_CohFrictPhys_CohesionMoment(always_use_moment_law=True)],
+    )
+else:
+    loop = InteractionLoop(
         [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()],
         [Ip2_FrictMat_FrictMat_FrictPhys()],
         [Law2_ScGeom_FrictPhys_CundallStrack()],
-    ),
+    )
+O.engines = [
+    ForceResetter(),
+    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()]),
+    loop,
     NewtonIntegrator(damping=params["damping"], gravity=(0, 0, -gravity)),
 ]
 O.dt = params["timestep_safety"] * utils.PWaveTimeStep()
@@ -148,16 +171,30 @@ local_top = max(
     < spike_r + O.bodies[i].shape.radius
 )
 tip_z0 = max(surface_z, local_top) + params["start_clearance_m"]
+tip_angle = params["tip_angle_deg"]
+cone_len = spike_r / math.tan(math.radians(tip_angle / 2)) if tip_angle > 0 else 0.0
 spike_ids = O.bodies.append(
     geom.facetCylinder(
-        (axis_x, axis_y, tip_z0 + spike_len / 2),
+        (axis_x, axis_y, tip_z0 + cone_len + (spike_len - cone_len) / 2),
         radius=spike_r,
-        height=spike_len,
+        height=spike_len - cone_len,
         segmentsNumber=params["spike_segments"],
-        wallMask=7,
+        wallMask=7 if cone_len == 0 else 5,  # side and caps; a cone closes the bottom
         material=spike_mat,
     )
 )
+if cone_len > 0:
+    spike_ids += O.bodies.append(
+        geom.facetCone(
+            (axis_x, axis_y, tip_z0 + cone_len / 2),
+            radiusTop=spike_r,
+            radiusBottom=0.0,
+            height=cone_len,
+            segmentsNumber=params["spike_segments"],
+            wallMask=4,
+            material=spike_mat,
+        )
+    )
 for i in spike_ids:
     O.bodies[i].state.blockedDOFs = "xyzXYZ"
 
@@ -185,6 +222,10 @@ O.engines = [
 O.run()
 O.wait()
 
+first_contact = next((d for _, d, fz in rows if fz > params["contact_force_n"]), None)
+origin = 0.0
+if params["depth_origin"] == "contact" and first_contact is not None:
+    origin = first_contact
 header = dict(params)
 header.update(
     {
@@ -195,6 +236,8 @@ header.update(
         "start_depth_m": surface_z - tip_z0,
         "settled_unbalanced_force": settled_unbalanced,
         "wall_time_s": round(time.time() - started, 1),
+        "first_contact_depth_m": first_contact,
+        "depth_offset_m": origin,
     }
 )
 with open(out_path, "w") as f:
@@ -202,5 +245,5 @@ with open(out_path, "w") as f:
         f.write(f"# {key}: {json.dumps(header[key])}\n")
     f.write("time_s,depth_m,force_n\n")
     for t, d, fz in rows:
-        f.write(f"{t:.6f},{d:.6f},{fz:.6f}\n")
+        f.write(f"{t:.6f},{d - origin:.6f},{fz:.6f}\n")
 progress("done", 1.0)
