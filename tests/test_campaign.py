@@ -93,8 +93,37 @@ def test_campaign_cli(tmp_path: Path, capsys):
         ]
     )
     assert code == 0
-    assert "| impedance_ff | 2 |" in (out / "summary.md").read_text()
+    assert "| impedance_ff, 90 mm | 2 |" in (out / "summary.md").read_text()
     assert (out / "campaign.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize(
+    ("soil", "key"),
+    [
+        ("clay_particles", "soil.friction_angle_deg=±3"),  # the measured C1, C2 hold no φ
+        ("basalt_rocks", "soil.c2=20%"),  # a DEM trace scales as a whole
+        ("basalt_rocks", "soil.density_kg_m3=10%"),
+    ],
+)
+def test_a_variation_the_truth_would_not_feel_is_refused(capsys, soil, key):
+    assert main(["campaign", "--insertion", soil, "--trials", "1", "--vary", key]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and key.split("=")[0] in err and "does not reach" in err
+
+
+def test_the_density_reaches_the_measured_c1_and_the_pass_mark_decides(tmp_path: Path):
+    soil = str(SOILS_DIR / "clay_particles.yaml")
+    dense = (parse_variation("soil.density_kg_m3=40%"),)
+    rows = [
+        InsertionTrial(soil, "impedance_ff", trial, 3, dense, hold_s=0.2, pass_mm=mark).run()
+        for trial, mark in ((0, 0.5), (0, 5.0))
+    ]
+    factor = rows[0]["soil.density_kg_m3"]
+    assert abs(factor - 1.0) > 0.05  # the draw moved the density
+    # The plant's C1 moved with it: the feed-forward (the file's C1) over- or under-pushes.
+    assert abs(rows[0]["signed_error_mm"]) > 0.1
+    assert rows[0]["signed_error_mm"] == rows[1]["signed_error_mm"]
+    assert rows[1]["ok"] and rows[0]["ok"] is (rows[0]["depth_error_mm"] <= 0.5)
 
 
 def test_a_network_campaign(tmp_path: Path):

@@ -35,8 +35,8 @@ def run_campaign(
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.csv"
     old = done_trials(path)
-    finished = {(row["controller"], int(row["trial"])) for row in old}
-    todo = [t for t in trials if (t.controller, t.trial) not in finished]
+    finished = {_row_key(row) for row in old}
+    todo = [t for t in trials if _trial_key(t) not in finished]
     rows: list[dict[str, Any]] = [dict(r) for r in old]
     writer = None
     with path.open("a", newline="", encoding="utf-8") as f:
@@ -51,6 +51,16 @@ def run_campaign(
             if progress is not None:
                 progress("trials", count / max(len(todo), 1))
     return rows
+
+
+def _trial_key(trial: InsertionTrial | NetworkTrial) -> tuple[str, str, int]:
+    target = getattr(trial, "target_mm", None)
+    return trial.controller, "" if target is None else f"{float(target):g}", trial.trial
+
+
+def _row_key(row: dict[str, Any]) -> tuple[str, str, int]:
+    target = row.get("target_mm") or ""
+    return row["controller"], f"{float(target):g}" if target else "", int(row["trial"])
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -68,9 +78,12 @@ def _truthy(value: Any) -> bool:
 
 
 def _group(row: dict[str, Any]) -> str:
-    """Return a row's group: its controller, and its end effector where it has one."""
+    """Return a row's group: its controller, and its end effector or its target depth."""
     effector = row.get("end_effector")
-    return f"{row['controller']}, {effector}" if effector else str(row["controller"])
+    if effector:
+        return f"{row['controller']}, {effector}"
+    target = row.get("target_mm")
+    return f"{row['controller']}, {float(target):g} mm" if target else str(row["controller"])
 
 
 def _spread(values: list[float]) -> str:
@@ -83,15 +96,20 @@ def _spread(values: list[float]) -> str:
 def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
     """Return the campaign's summary: success rates with intervals, distributions.
 
-    Rows are grouped by controller and, for network trials, end effector; the distributions
-    are medians with the worst case in brackets.
+    Rows are grouped by controller and, for network trials, end effector, for insertion
+    trials the target depth; the distributions are medians with the worst case in brackets,
+    and the signed insertion errors' range.
     """
     network = any("distance_error_m" in r for r in rows)
+    signed = any("signed_error_mm" in r for r in rows)
     header = (
         "| group | trials | succeeded | rate | 95 % interval (Wilson) "
         "| tilt ° median (max) | depth error mm median (max) |"
     )
     rule = "|---|---|---|---|---|---|---|"
+    if signed:
+        header += " signed error mm min, median, max (+ too deep) |"
+        rule += "---|"
     if network:
         header += " distance error m median (max) | true distance error m median (max) |"
         rule += "---|---|"
@@ -105,6 +123,9 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
             f"| {_spread([float(r['tilt_deg']) for r in mine])} "
             f"| {_spread([float(r['depth_error_mm']) for r in mine])} |"
         )
+        if signed:
+            errors = sorted(float(r["signed_error_mm"]) for r in mine)
+            line += f" {errors[0]:+.3f}, {statistics.median(errors):+.3f}, {errors[-1]:+.3f} |"
         if network:
             line += (
                 f" {_spread([float(r['distance_error_m']) for r in mine])} "

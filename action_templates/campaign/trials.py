@@ -11,19 +11,51 @@ from ..experiment.insertion import InsertionSettings, run_insertion
 from ..network.layout import distance, load_layout
 from ..planning.planner import plan_network
 from ..soil.parameters import load_soil
-from ..soil.truth import Mismatch, controller_law, plant_truth
+from ..soil.truth import Mismatch, controller_law, default_truth, plant_truth
 from ..templates.registry import load_registry
 from .draws import Variation, draw_values
 
-#: A trial succeeds when the spike ends within this of full depth (mm) and stands within
-#: the tilt limit (degrees): the paper's < 3 mm and the Apollo 7°.
-DEPTH_TOLERANCE_MM = 3.0
+#: By default a trial succeeds when the spike ends within this of its target (mm) and
+#: stands within the tilt limit (degrees, the Apollo 7°). The paper's 3 mm passes a
+#: feed-forward a third off; half a millimetre does not.
+PASS_MM = 0.5
 TILT_LIMIT_DEG = 7.0
+
+#: What each plant truth lets a campaign vary: keys that would leave it untouched are
+#: refused. The measured C1, C2 (empirical) scale with the draws of C1 and C2, and C1 with
+#: the bulk density (C1 = γ w N_γ cos(α + δ), eq. 6); the FEME follows every soil value;
+#: a DEM trace scales as a whole (``soil.c1``) and knows no bulk density, friction angle
+#: or second constant of its own.
+TRUTH_KEYS = {
+    "empirical": ("soil.c1", "soil.c2", "soil.density_kg_m3", "release.impulse_nms"),
+    "feme": (
+        "soil.c1",
+        "soil.c2",
+        "soil.density_kg_m3",
+        "soil.friction_angle_deg",
+        "release.impulse_nms",
+    ),
+    "dem": ("soil.c1", "release.impulse_nms"),
+}
+
+
+def check_variations(soil_path: str, variations: tuple[Variation, ...]) -> None:
+    """Raise ``ValueError`` naming the first key the soil's plant truth would not feel."""
+    truth = default_truth(load_soil(soil_path))
+    for variation in variations:
+        if variation.key not in TRUTH_KEYS[truth]:
+            raise ValueError(
+                f"{variation.key} does not reach the {truth} truth of this soil "
+                f"(it takes: {', '.join(TRUTH_KEYS[truth])})"
+            )
 
 
 @dataclass(frozen=True)
 class InsertionTrial:
-    """Everything one trial needs; picklable, so it can travel to any worker."""
+    """Everything one trial needs; picklable, so it can travel to any worker.
+
+    ``target_mm`` is the insertion's depth, ``pass_mm`` the largest |error| that passes.
+    """
 
     soil_path: str
     controller: str
@@ -31,6 +63,8 @@ class InsertionTrial:
     seed: int
     variations: tuple[Variation, ...]
     hold_s: float = 0.5
+    target_mm: float = 90.0
+    pass_mm: float = PASS_MM
 
     def run(self) -> dict[str, Any]:
         """Run this trial."""
@@ -115,9 +149,14 @@ def run_insertion_trial(spec: InsertionTrial) -> dict[str, Any]:
         friction_angle_deg=soil.friction_angle_deg + values.get("soil.friction_angle_deg", 0.0),
         density_kg_m3=soil.density_kg_m3 * values.get("soil.density_kg_m3", 1.0),
     )
-    mismatch = Mismatch(values.get("soil.c1", 1.0), values.get("soil.c2", 1.0))
+    density = values.get("soil.density_kg_m3", 1.0)
+    first = values.get("soil.c1", 1.0)
+    if default_truth(soil) == "empirical":
+        first *= density  # C1 ∝ γ: the weight term of eq. 6
+    mismatch = Mismatch(first, values.get("soil.c2", 1.0))
     truth = plant_truth(varied, "default", mismatch)
     settings = InsertionSettings(
+        depth_m=spec.target_mm / 1000.0,
         hold_s=spec.hold_s,
         release=True,
         release_impulse_nms=(values.get("release.impulse_nms", 0.0), 0.0),
@@ -130,14 +169,17 @@ def run_insertion_trial(spec: InsertionTrial) -> dict[str, Any]:
         settings,
     )
     m = result.metrics
-    depth_error = abs(90.0 - m.depth_reached_mm)
+    depth_error = abs(spec.target_mm - m.depth_reached_mm)
     return {
         "trial": spec.trial,
         "controller": spec.controller,
+        "target_mm": spec.target_mm,
         **{key: round(value, 6) for key, value in values.items()},
         "steady_state_error_mm": round(m.steady_state_error_mm, 4),
+        "signed_error_mm": round(m.signed_error_mm, 4),
         "depth_error_mm": round(depth_error, 4),
         "peak_force_n": round(m.peak_force_n, 4),
+        "peak_housing_force_n": round(m.peak_housing_force_n, 4),
         "tilt_deg": round(result.final_tilt_deg, 4),
-        "ok": depth_error <= DEPTH_TOLERANCE_MM and result.final_tilt_deg <= TILT_LIMIT_DEG,
+        "ok": depth_error <= spec.pass_mm and result.final_tilt_deg <= TILT_LIMIT_DEG,
     }

@@ -8,7 +8,7 @@ from pathlib import Path
 from ..campaign.draws import INSERTION_KEYS, NETWORK_KEYS, parse_variation
 from ..campaign.executors import DaskExecutor, LocalPoolExecutor
 from ..campaign.runner import run_campaign, summary_markdown
-from ..campaign.trials import InsertionTrial, NetworkTrial
+from ..campaign.trials import PASS_MM, InsertionTrial, NetworkTrial, check_variations
 from ..control import CONTROLLER_NAMES
 from ..errors import InputError
 from ..network.layout import load_layout
@@ -47,6 +47,21 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="insertion: soil.c1=20%%, soil.c2, soil.friction_angle_deg=±3, soil.density_kg_m3, "
         "release.impulse_nms=0.004; network: odometry.drift=50%%, imu.noise_deg=50%%",
     )
+    campaign.add_argument(
+        "--depth-mm",
+        nargs="+",
+        type=float,
+        default=[90.0],
+        metavar="MM",
+        help="insertion targets, mm; each trial runs at every one (90)",
+    )
+    campaign.add_argument(
+        "--pass-mm",
+        type=float,
+        default=PASS_MM,
+        metavar="MM",
+        help=f"an insertion passes within this of its target, mm ({PASS_MM:g})",
+    )
     campaign.add_argument("--workers", type=int, default=2, metavar="K", help="local processes (2)")
     campaign.add_argument(
         "--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://host:port"
@@ -83,8 +98,25 @@ def run_campaign_command(args: argparse.Namespace) -> int:
     else:
         soil = resolve_soil(args.insertion)
         name = soil.name
+        try:
+            check_variations(str(soil.path), variations)
+        except ValueError as exc:
+            raise InputError("--vary", None, "vary", str(exc)) from None
+        if args.pass_mm <= 0 or not all(0 < d <= 90.0 for d in args.depth_mm):
+            raise InputError(
+                "(arguments)", None, "depth_mm", "--pass-mm must be > 0, --depth-mm in (0, 90]"
+            )
         trials = [
-            InsertionTrial(str(soil.path), controller, trial, args.seed, variations)
+            InsertionTrial(
+                str(soil.path),
+                controller,
+                trial,
+                args.seed,
+                variations,
+                target_mm=target,
+                pass_mm=args.pass_mm,
+            )
+            for target in args.depth_mm
             for controller in args.controllers
             for trial in range(args.trials)
         ]
