@@ -81,3 +81,25 @@ def test_feed_forward_is_eq_7():
 def test_empirical_model_is_table_1_law():
     model = EmpiricalModel(EmpiricalParameters(269.9, 9.7))
     assert model.force(0.09)[0] == pytest.approx(269.9 * 0.0081 + 9.7 * 0.09)
+
+
+def test_block_bootstrap_errors_match_the_spread_over_textures():
+    """60 realisations of clay's grain texture on its mean law: the fitted C1, C2 scatter by
+    ~45 %; the block bootstrap of each fit says about as much, the textbook formula (which
+    takes the 1 kHz samples for independent ones) a twentieth of it."""
+    from action_templates.soil.parameters import resolve_soil
+    from action_templates.soil.truth import texture
+
+    soil = resolve_soil("clay_particles")
+    depth = np.linspace(0.0005, 0.088, 1500)
+    mean = 444.5 * depth**2 + 23.9 * depth
+    fits = [
+        fit_c1_c2(depth, mean * texture(soil, depth, seed), block_m=0.015, seed=seed)
+        for seed in range(60)
+    ]
+    spread = np.std([f.c1_n_m2 for f in fits]) / 444.5
+    bootstrap = np.mean([f.se_c1_n_m2 for f in fits]) / 444.5
+    naive = fit_c1_c2(depth, mean * texture(soil, depth, 1)).se_c1_n_m2 / 444.5
+    assert 0.2 < spread < 0.8
+    assert 0.6 < bootstrap / spread < 1.4
+    assert naive < 0.15 * spread

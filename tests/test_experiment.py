@@ -60,9 +60,12 @@ def test_paper_figures_hold_where_the_physics_gives_them(suite_run: Path, soil: 
     assert plain["steady_state_error_mm"] > ff["steady_state_error_mm"]
     assert ff["depth_reached_mm"] > 88.0
     if soil != "basalt_rocks":
-        # Smooth soils: the feed-forward carries the soil, the spring almost nothing.
         assert plain["steady_state_error_mm"] >= 3 * ff["steady_state_error_mm"]
-        assert ff["mean_spring_force_n"] < 0.25 * ff["mean_force_n"]
+        # Fine soils: the adaptive feed-forward carries the soil, its texture included; the
+        # spring carries what no smooth model can follow (clay's texture, under ff).
+        adaptive = m[(soil, "impedance_aff")]
+        assert adaptive["mean_spring_force_n"] < 0.25 * adaptive["mean_force_n"]
+        assert adaptive["mean_spring_force_n"] <= ff["mean_spring_force_n"]
 
 
 @pytest.mark.parametrize("soil", ["clay_particles", "martian_simulant"])
@@ -78,13 +81,24 @@ def test_errors_are_signed_and_the_housing_kept_apart(suite_run: Path, soil: str
         assert all(m[(soil, c, 70.0)]["peak_housing_force_n"] == 0.0 for c in CONTROLLERS)
 
 
-@pytest.mark.parametrize("soil", ["clay_particles", "martian_simulant"])
 @pytest.mark.parametrize(("noise", "tolerance"), [(0.0, 0.10), (0.1, 0.20)])
-def test_identify_recovers_the_plant_constants(soil: str, noise: float, tolerance: float):
-    truth = soil_truth(resolve_soil(soil), SuiteSettings(seed=5))
+def test_identify_recovers_the_constants_of_a_fine_soil(noise: float, tolerance: float):
+    truth = soil_truth(resolve_soil("martian_simulant"), SuiteSettings(seed=5))
     found = identify(truth, force_noise_n=noise, seed=5)
     assert found.fit.c1_n_m2 == pytest.approx(truth.constants.c1_n_m2, rel=tolerance)
     assert found.fit.c2_n_m == pytest.approx(truth.constants.c2_n_m, rel=tolerance)
+
+
+def test_identify_in_a_textured_soil_says_how_uncertain_it_is():
+    """Clay's grains make one insertion's force differ from the mean law by ±20 % over a
+    grain's length: C1 and C2 of one identification scatter by tens of per cent, and the
+    block bootstrap's standard errors say so (the independent-sample formula said 1 %)."""
+    truth = soil_truth(resolve_soil("clay_particles"), SuiteSettings(seed=5))
+    fit = identify(truth, seed=5).fit
+    c1, c2 = truth.constants.c1_n_m2, truth.constants.c2_n_m
+    assert 0.05 < fit.se_c1_n_m2 / c1 < 0.6 and 0.05 < fit.se_c2_n_m / c2 < 0.6
+    assert abs(fit.c1_n_m2 - c1) <= 3 * fit.se_c1_n_m2
+    assert abs(fit.c2_n_m - c2) <= 3 * fit.se_c2_n_m
 
 
 def test_mismatch_is_seeded_and_bounded():

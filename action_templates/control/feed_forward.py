@@ -13,15 +13,22 @@ d = x_e,3 − x_3 the measured depth:
     k = P φ / (λ + φ P φ),  θ̂ ← clip(θ̂ + k (y − φ θ̂), θ_min, θ_max),  P ← min((P − k φ P)/λ, P_max)
 
 with φ = F(d). It adapts only while the spike advances (ḋ > ``min_speed_m_s``) between
-``min_depth_m`` and ``max_depth_m``: then the soil is yielding and the sensed force is its
-resistance; at rest the sensed force is whatever the arm pushes with, which would feed the
-arm's own force back. Stability: the impedance (K, D unchanged) is a passive, input-to-state
-stable system for a bounded external force; the feed-forward stays a bounded input
-(|f_d| ≤ θ_max F) and, as the estimate only moves while the soil yields and the forgetting
-λ averages it over 1/(1 − λ) samples, it is a slowly varying one; it is never a feedback of
-the force at rest. So the loop stays bounded whatever θ̂ does inside its bounds, and θ̂
-converges to the ratio of the true to the modelled resistance over the last few
-millimetres — the one the end of the insertion needs.
+``min_depth_m`` and ``max_depth_m`` (short of the housing): then the soil is yielding and
+the sensed force is its resistance at that depth; at rest the sensed force is whatever the
+arm pushes with, and learning from it would feed the arm's own force back. The forgetting
+λ = 0.95 keeps about 20 samples (20 ms, under a millimetre at 38 mm/s): shorter than a grain
+of clay, so θ̂ follows the soil's texture, not just its mean — a longer memory left up to
+0.9 mm in textured clay, where the texture at the final depth differs from the average
+(measured with ±30 % draws of C1, C2; docs/control.md).
+
+Stability. K and D are unchanged, so the impedance stays passive and input-to-state
+stable for a bounded external force. The feed-forward is bounded (|f_d| ≤ θ_max F). While
+the spike advances, θ̂ F(d_d) ≈ F_true(d) F(d_d)/F(d): the feed-forward then cancels the
+soil's own resistance, a dissipative force that depends on the depth alone, up to
+F_true(d)(F(d_d)/F(d) − 1), which is of the order of the model's slope over the tracking
+error and small beside K e; the loop is the impedance with a slightly changed external
+force. At rest nothing is learned, so the arm's force is never fed back to itself. Past
+a rock or a texture peak the soil gives way and the estimate falls back within 20 ms.
 """
 
 from __future__ import annotations
@@ -53,27 +60,27 @@ class SoilFeedForward:
 class AdaptiveFeedForward:
     """Eq. 7 scaled by an online estimate θ̂ of the true over the modelled soil force.
 
-    ``forgetting`` λ per 1 kHz sample (0.998: a memory of about 0.5 s, ≈ 19 mm at 38 mm/s),
+    ``forgetting`` λ per 1 kHz sample (0.95: a memory of about 20 samples, 20 ms),
     ``initial_covariance`` P₀ and ``max_covariance`` in 1/N², bounds of θ̂ dimensionless,
     speeds in m/s, depths in m.
     """
 
     law: TabulatedForce
     surface_z: float
-    forgetting: float = 0.998
+    forgetting: float = 0.95
     initial_covariance: float = 1.0
     max_covariance: float = 10.0
     scale_bounds: tuple[float, float] = (0.25, 4.0)
-    min_speed_m_s: float = 0.005
+    min_speed_m_s: float = 0.0005
     min_depth_m: float = 0.003
-    max_depth_m: float = 0.087
+    max_depth_m: float = 0.0895
     scale: float = field(default=1.0, init=False)
     _covariance: float = field(default=1.0, init=False, repr=False)
     controller_name = "impedance_aff"
 
     def __post_init__(self) -> None:
-        if not 0.9 < self.forgetting <= 1.0:
-            raise ValueError(f"forgetting must lie in (0.9, 1], got {self.forgetting}")
+        if not 0.5 < self.forgetting <= 1.0:
+            raise ValueError(f"forgetting must lie in (0.5, 1], got {self.forgetting}")
         low, high = self.scale_bounds
         if not 0 < low <= 1.0 <= high:
             raise ValueError(f"scale bounds must hold 1 and be positive, got {self.scale_bounds}")

@@ -4,7 +4,9 @@ The stiff state-space controller pushes the spike down at each speed; the vertic
 the soil puts on the spike (as a force sensor at the flange would read it, with optional
 Gaussian noise) is recorded against the depth the robot measures, for the samples where
 the spike advances (the move itself, below the surface). :func:`fit_c1_c2` fits eq. 6 to all
-of them together.
+of them together; its standard errors come from a block bootstrap with blocks three mean grain
+diameters long (at least 2 mm): the force of a grainy soil rises and falls with depth, and
+the 1 kHz samples along it are far from independent.
 """
 
 from __future__ import annotations
@@ -18,6 +20,11 @@ from ..soil.empirical import EmpiricalFit, fit_c1_c2
 from ..soil.plant_truth import PlantTruth
 from . import DEFAULT_VELOCITIES_M_S
 from .insertion import InsertionResult, InsertionSettings, run_insertion
+
+#: Bootstrap blocks are this many mean grain diameters long, and at least MIN_BLOCK_M (m):
+#: an exponentially correlated texture needs blocks several correlation lengths long.
+BLOCK_GRAINS = 3.0
+MIN_BLOCK_M = 0.002
 
 
 @dataclass(frozen=True)
@@ -66,5 +73,7 @@ def identify(
         depths.append(d)
         forces.append(f)
         runs.append(result)
-    fit = fit_c1_c2(np.concatenate(depths), np.concatenate(forces))
+    grain_m = sum(truth.soil.grain_diameter_mm) / 2000.0
+    block = max(BLOCK_GRAINS * grain_m, MIN_BLOCK_M)
+    fit = fit_c1_c2(np.concatenate(depths), np.concatenate(forces), block_m=block, seed=seed)
     return Identification(fit, tuple(velocities_m_s), tuple(runs))

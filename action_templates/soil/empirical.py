@@ -51,8 +51,19 @@ class EmpiricalFit:
         )
 
 
-def fit_c1_c2(depth_m: ArrayLike, force_n: ArrayLike) -> EmpiricalFit:
+def fit_c1_c2(
+    depth_m: ArrayLike,
+    force_n: ArrayLike,
+    block_m: float | None = None,
+    resamples: int = 200,
+    seed: int = 0,
+) -> EmpiricalFit:
     """Fit f = C1 d² + C2 d (no intercept) to the samples with d > 0, with C1, C2 ≥ 0.
+
+    With ``block_m`` the standard errors come from a moving-block bootstrap instead
+    (:func:`block_bootstrap_se`): samples taken at 1 kHz along a soil whose resistance
+    rises and falls over a grain's size are not independent, and the textbook formula
+    would then claim far more certainty than the data hold.
 
     The constants are non-negative by their physics (eq. 6: C1 = γ w N_γ cos(·),
     C2 = (q N_q + c N_c + c_a N_a) w cos(·)), so the fit is a non-negative least-squares
@@ -78,7 +89,9 @@ def fit_c1_c2(depth_m: ArrayLike, force_n: ArrayLike) -> EmpiricalFit:
     sigma2 = ss_res / (d.size - 2)
     free = coef > 0.0
     se = np.full(2, math.nan)
-    if free.any():
+    if block_m is not None:
+        se = block_bootstrap_se(d, f, coef, block_m, resamples, seed)
+    elif free.any():
         xf = x[:, free]
         se[free] = np.sqrt(np.diag(sigma2 * np.linalg.inv(xf.T @ xf)))
     return EmpiricalFit(
@@ -90,6 +103,48 @@ def fit_c1_c2(depth_m: ArrayLike, force_n: ArrayLike) -> EmpiricalFit:
         rms_n=math.sqrt(ss_res / d.size),
         samples=int(d.size),
     )
+
+
+def block_bootstrap_se(
+    depth_m: NDArray[np.float64],
+    force_n: NDArray[np.float64],
+    coef: NDArray[np.float64],
+    block_m: float,
+    resamples: int = 200,
+    seed: int = 0,
+) -> NDArray[np.float64]:
+    """Return the standard errors of (C1, C2) by a moving-block residual bootstrap.
+
+    The samples are ordered by depth; their residuals relative to the fitted force are cut
+    into blocks of ``block_m`` of depth (Künsch 1989), drawn with replacement, laid end to
+    end and put back onto the fitted curve as factors, and the fit is repeated
+    ``resamples`` times; the standard error is the spread of the refitted constants. The
+    blocks keep the correlation along a grain's length that the samples share; relative
+    residuals keep a grainy soil's scatter growing with its force, so that a block from
+    the deep end does not land, full size, at the shallow one. On a texture of known
+    statistics (tests/test_empirical.py) it gives about 0.8 of the true spread, where the
+    independent-sample formula gives a twentieth.
+    """
+    if block_m <= 0 or resamples < 2:
+        raise ValueError("block_m must be positive and resamples at least 2")
+    order = np.argsort(depth_m)
+    d, f = depth_m[order], force_n[order]
+    x = np.column_stack([d * d, d])
+    fitted = x @ coef
+    scale = np.maximum(fitted, 0.05 * max(float(fitted.max()), 1e-12))
+    relative = (f - fitted) / scale
+    n = d.size
+    span = max(float(d[-1] - d[0]), 1e-12)
+    length = int(min(n, max(1, round(n * block_m / span))))
+    rng = np.random.default_rng(seed)
+    starts = np.arange(n - length + 1)
+    blocks = int(np.ceil(n / length))
+    estimates = np.empty((resamples, 2))
+    for k in range(resamples):
+        chosen = rng.choice(starts, blocks)
+        picked = np.concatenate([relative[s : s + length] for s in chosen])[:n]
+        estimates[k], _ = nnls(x, fitted + scale * picked)
+    return estimates.std(axis=0, ddof=1)
 
 
 def stiffness_force(depth_m: ArrayLike, c1_n_m2: float, c2_n_m: float) -> NDArray[np.float64]:

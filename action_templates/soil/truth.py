@@ -3,7 +3,9 @@
 The plant's law differs from the paper's numbers by a mismatch drawn once per run: with
 ``mismatch`` = 0.2 the constants are scaled by independent factors uniform in [0.8, 1.2]
 (C1 and C2 of the empirical law; the weight and the other terms of the FEME; the whole
-trace of the DEM). Controllers get their own model separately and never see these factors.
+trace of the DEM), and a fine soil's law carries a grain texture (:func:`texture`) that
+makes it differ from any smooth model in form. Controllers get their own model separately
+and never see any of it.
 """
 
 from __future__ import annotations
@@ -16,29 +18,73 @@ import numpy as np
 from ..errors import InputError
 from .dem import DemProfileModel, read_dem_trace
 from .empirical import EmpiricalModel
-from .feme import SPIKE_LENGTH_M, FemeModel
+from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M, FemeModel
 from .models import build_model
 from .parameters import EmpiricalParameters, Soil
 from .plant_truth import PlantTruth
 from .tabulated import TabulatedForce
 
 TRUTH_DEPTH_M = 1.2 * SPIKE_LENGTH_M
+#: Samples of a truth's law over that depth: 0.05 mm apart, fine against any grain.
+TRUTH_SAMPLES = 2161
+
+
+#: The grain texture's amplitude: σ = TEXTURE_PER_GRAIN × mean grain diameter / spike
+#: diameter, at most TEXTURE_MAX (an assumption, set so that clay's 2–8 mm grains give the
+#: "moderate oscillation" of the paper's Fig. 7 and the < 2 mm Martian simulant a
+#: negligible one).
+TEXTURE_PER_GRAIN = 0.3
+TEXTURE_MAX = 0.5
 
 
 @dataclass(frozen=True)
 class Mismatch:
-    """The two scale factors a run's plant applies (dimensionless)."""
+    """What a run's plant differs from the soil file by: two scale factors (dimensionless)
+    and, where ``texture_seed`` is set, the seed of its grain texture."""
 
     first: float
     second: float
+    texture_seed: int | None = None
 
     @classmethod
     def draw(cls, spread: float, rng: np.random.Generator) -> Mismatch:
-        """Draw both factors uniformly in [1 − spread, 1 + spread]."""
+        """Draw both factors uniformly in [1 − spread, 1 + spread], and a texture."""
         if not 0.0 <= spread < 1.0:
             raise ValueError(f"mismatch must lie in [0, 1), got {spread}")
         low, high = 1.0 - spread, 1.0 + spread
-        return cls(float(rng.uniform(low, high)), float(rng.uniform(low, high)))
+        first, second = float(rng.uniform(low, high)), float(rng.uniform(low, high))
+        return cls(first, second, int(rng.integers(2**31)))
+
+
+def texture(soil: Soil, depth_m: np.ndarray, seed: int) -> np.ndarray:
+    """Return the soil's grain texture on a depth grid: 1 + σ ξ(d), never below 0.
+
+    ξ is a stationary Gaussian (Ornstein–Uhlenbeck) process of unit variance whose
+    correlation length is the mean grain diameter: the spike meets a grain about once per
+    grain size, so the force it needs rises and falls over that length. σ grows with the
+    grains against the spike (:data:`TEXTURE_PER_GRAIN`). The law the controller models is
+    the mean; the truth's form differs from it, not only its scale.
+    """
+    grain_m = sum(soil.grain_diameter_mm) / 2000.0
+    sigma = min(TEXTURE_MAX, TEXTURE_PER_GRAIN * grain_m / SPIKE_DIAMETER_M)
+    rng = np.random.default_rng(seed)
+    steps = np.diff(depth_m, prepend=depth_m[0])
+    keep = np.exp(-steps / grain_m)
+    noise = rng.standard_normal(depth_m.size)
+    xi = np.empty_like(depth_m)
+    xi[0] = noise[0]
+    for i in range(1, depth_m.size):
+        xi[i] = keep[i] * xi[i - 1] + np.sqrt(1.0 - keep[i] ** 2) * noise[i]
+    return np.clip(1.0 + sigma * xi, 0.0, None)
+
+
+def _textured(law: TabulatedForce, soil: Soil, m: Mismatch) -> TabulatedForce:
+    """Return ``law`` with the soil's grain texture on it, if the mismatch draws one."""
+    if m.texture_seed is None:
+        return law
+    return TabulatedForce(
+        law.name, law.depth_m, law.force_n * texture(soil, law.depth_m, m.texture_seed)
+    )
 
 
 def _empirical(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, EmpiricalParameters]:
@@ -47,17 +93,20 @@ def _empirical(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, EmpiricalP
     constants = EmpiricalParameters(
         soil.empirical.c1_n_m2 * m.first, soil.empirical.c2_n_m * m.second
     )
-    law = TabulatedForce.from_model(EmpiricalModel(constants), TRUTH_DEPTH_M)
+    law = TabulatedForce.from_model(EmpiricalModel(constants), TRUTH_DEPTH_M, TRUTH_SAMPLES)
     description = f"empirical C1 = {constants.c1_n_m2:.1f} N/m², C2 = {constants.c2_n_m:.2f} N/m"
-    return law, description, constants
+    if m.texture_seed is not None:
+        description += f", grain texture {m.texture_seed}"
+    return _textured(law, soil, m), description, constants
 
 
 def _feme(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
     weight = TabulatedForce.from_model(
-        FemeModel(soil.with_gravity(soil.gravity_m_s2 * m.first)), TRUTH_DEPTH_M
+        FemeModel(soil.with_gravity(soil.gravity_m_s2 * m.first)), TRUTH_DEPTH_M, TRUTH_SAMPLES
     )
     law = TabulatedForce("feme", weight.depth_m, weight.force_n * m.second)
-    return law, f"FEME with weight × {m.first:.3f}, all × {m.second:.3f}", None
+    description = f"FEME with weight × {m.first:.3f}, all × {m.second:.3f}"
+    return _textured(law, soil, m), description, None
 
 
 def _dem(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
