@@ -141,3 +141,32 @@ def test_read_trace_rejects_a_broken_file(tmp_path: Path):
     path.write_text("# seed: 1\ntime_s,depth_m,force_n\n0,0.01,1.0\n0.1,0.02,abc\n")
     with pytest.raises(Exception, match=r"t.csv:4: force_n: not a number"):
         read_dem_trace(path)
+
+
+@needs_yade
+@pytest.mark.yade
+def test_an_ensemble_runs_in_parallel_resumes_and_fits_all_packings(tmp_path: Path):
+    from action_templates.soil.dem import ensemble_paths, read_dem_ensemble, run_dem_ensemble
+
+    soil = quick_basalt()
+    pointed = replace(QUICK, tip_angle_deg=60.0, depth_origin="contact")
+    seen: list[float] = []
+    traces = run_dem_ensemble(
+        soil, tmp_path, [3, 4], pointed, jobs=2, progress=lambda p, f: seen.append(f)
+    )
+    assert [p.name for p in ensemble_paths(tmp_path)] == ["seed_3.csv", "seed_4.csv"]
+    assert seen and max(seen) == pytest.approx(1.0, abs=0.05)
+    for trace in traces:
+        meta = trace.meta
+        assert meta["tip_angle_deg"] == 60.0
+        # Depth from the first contact: the force first exceeds 0.05 N at depth ~0.
+        first = trace.depth_m[np.argmax(trace.force_n > meta["contact_force_n"])]
+        assert abs(first) < 0.0005 and meta["depth_offset_m"] == meta["first_contact_depth_m"]
+    stamp = (tmp_path / "seed_3.csv").stat().st_mtime_ns
+    again = run_dem_ensemble(soil, tmp_path, [3, 4], pointed)  # nothing left to run
+    assert (tmp_path / "seed_3.csv").stat().st_mtime_ns == stamp
+    np.testing.assert_array_equal(again[0].force_n, traces[0].force_n)
+    both = DemProfileModel(traces[0], traces[1:]).quadratic
+    alone = traces[0].fit()
+    assert both.samples == sum(t.depth_m[t.depth_m > 0].size for t in traces) > alone.samples
+    assert len(read_dem_ensemble(tmp_path)) == 2

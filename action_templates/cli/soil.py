@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import shlex
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +16,7 @@ from ..csvio import read_table
 from ..errors import InputError
 from ..plots import ForceCurve, plot_fit, plot_force_curves
 from ..progress import ProgressBar
-from ..soil.dem import DemSettings, run_dem_profile
+from ..soil.dem import DemProfileModel, DemSettings, run_dem_ensemble, run_dem_profile
 from ..soil.empirical import fit_c1_c2, uncertainty_text
 from ..soil.feme import SPIKE_LENGTH_M, beta_range_deg, critical_n_factors, n_factors
 from ..soil.models import MODEL_BUILDERS, build_model
@@ -88,12 +90,40 @@ def register(commands: argparse._SubParsersAction) -> None:
         description=(
             "Run YADE-DEM headless (yade -n -x) on the soil's grains and DEM material, push "
             "the 8 mm × 90 mm spike at 38 mm/s and write the vertical force against depth. "
-            "Needs the 'yade' program (Debian/Ubuntu: apt-get install yade)."
+            "With --seeds, one packing per seed into the folder OUT (seed_N.csv; those there "
+            "already are kept, so a run resumes), --jobs at a time, and the quadratic fitted "
+            "to them all. Needs the 'yade' program (Debian/Ubuntu: apt-get install yade)."
         ),
     )
     dem.add_argument("soil", metavar="SOIL", help="soil file or shipped name")
-    dem.add_argument("--out", type=Path, required=True, metavar="TRACE.csv")
+    dem.add_argument("--out", type=Path, required=True, metavar="TRACE.csv|DIR")
     dem.add_argument("--seed", type=int, default=1, help="seed of the sphere pack (1)")
+    dem.add_argument(
+        "--seeds", type=int, nargs="+", metavar="N", help="an ensemble: one packing per seed"
+    )
+    dem.add_argument("--jobs", type=int, default=1, metavar="K", help="YADE runs at once (1)")
+    dem.add_argument(
+        "--rolling-resistance",
+        type=float,
+        metavar="ETA",
+        help="contacts' rolling resistance (default: the soil file's dem.rolling_resistance)",
+    )
+    dem.add_argument(
+        "--tip-angle",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="included angle of a conical spike tip, degrees (0: flat)",
+    )
+    dem.add_argument(
+        "--depth-origin",
+        choices=("surface", "contact"),
+        default="surface",
+        help="count the depth from the bed's surface or from the first contact (surface)",
+    )
+    dem.add_argument(
+        "--young", type=float, metavar="PA", help="the grains' Young modulus (default: the soil's)"
+    )
     dem.add_argument(
         "--box",
         type=float,
@@ -107,6 +137,37 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     dem.add_argument("--plot", type=Path, metavar="FILE.png", help="write trace and fit")
     dem.set_defaults(run=run_dem_profile_command)
+
+
+def _dem_ensemble(soil: Soil, args, settings: DemSettings, progress, command: str) -> int:
+    """Run and sum up an ensemble of packings."""
+    began = time.perf_counter()
+    traces = run_dem_ensemble(
+        soil, args.out, args.seeds, settings, args.jobs, progress, {"command": command}
+    )
+    model = DemProfileModel(traces[0], traces[1:])
+    fit = model.quadratic
+    peaks = np.array([t.force_n.max() for t in traces])
+    walls = [float(t.meta.get("wall_time_s", 0.0)) for t in traces]
+    print(
+        f"{len(traces)} packings in {args.out} ({time.perf_counter() - began:.0f} s here; "
+        f"{np.mean(walls):.0f} s a run in YADE)"
+    )
+    print(
+        f"peak force: median {np.median(peaks):.3g} N, range {peaks.min():.3g}–{peaks.max():.3g} N"
+    )
+    print(f"quadratic fit to all: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
+    if args.plot:
+        plot_fit(
+            np.concatenate([t.depth_m for t in traces]),
+            np.concatenate([t.force_n for t in traces]),
+            fit,
+            args.plot,
+            f"YADE-DEM penetration of {soil.name}: {len(traces)} packings",
+            sample_label="YADE traces",
+        )
+        print(f"wrote {args.plot}")
+    return 0
 
 
 def _soils(names: list[str]) -> list[Soil]:
@@ -207,14 +268,29 @@ def run_fit(args: argparse.Namespace) -> int:
 
 
 def run_dem_profile_command(args: argparse.Namespace) -> int:
-    """Run YADE on a soil, write its trace and print the quadratic fit."""
+    """Run YADE on a soil (one packing or an ensemble), write the traces, print the fit."""
     soil = resolve_soil(args.soil)
+    if args.young is not None:
+        if args.young <= 0 or soil.dem is None:
+            raise InputError("--young", None, "young", "must be > 0, for a soil with a dem block")
+        soil = dataclasses.replace(soil, dem=dataclasses.replace(soil.dem, young_pa=args.young))
     try:
-        settings = DemSettings(box_m=tuple(args.box), seed=args.seed, depth_max_m=args.depth_max)
+        settings = DemSettings(
+            box_m=tuple(args.box),
+            seed=args.seed,
+            depth_max_m=args.depth_max,
+            rolling_resistance=args.rolling_resistance,
+            tip_angle_deg=args.tip_angle,
+            depth_origin=args.depth_origin,
+        )
     except ValueError as exc:
         raise InputError("(arguments)", None, "dem-profile", str(exc)) from None
+    if args.jobs < 1:
+        raise InputError("--jobs", None, "jobs", "must be at least 1")
     command = "action-templates soil dem-profile " + shlex.join(sys.argv[3:])
     progress = ProgressBar(f"yade {soil.name}")
+    if args.seeds:
+        return _dem_ensemble(soil, args, settings, progress, command)
     trace = run_dem_profile(soil, args.out, settings, progress, header={"command": command})
     fit = trace.fit()
     print(f"wrote {args.out}: {trace.depth_m.size} samples, {trace.meta.get('spheres')} spheres")

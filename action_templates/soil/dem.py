@@ -16,9 +16,11 @@ import math
 import shutil
 import subprocess
 import tempfile
+import threading
 from collections import deque
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -57,9 +59,10 @@ class DemSettings:
     surface_cells: int = 5
     start_clearance_m: float = 0.001
     record_every_steps: int = 50
-    #: Rolling resistance coefficient η_r of the contacts (0: spheres roll freely), and the
-    #: rolling stiffness as a multiple of the shear stiffness (YADE's etaRoll, alphaKr).
-    rolling_resistance: float = 0.0
+    #: Rolling resistance coefficient η_r of the contacts (0: spheres roll freely; None:
+    #: the soil file's), and the rolling stiffness as a multiple of the shear stiffness
+    #: (YADE's etaRoll, alphaKr).
+    rolling_resistance: float | None = None
     rolling_stiffness: float = 2.0
     #: Included angle of the spike's conical tip, degrees (0: a flat tip).
     tip_angle_deg: float = 0.0
@@ -73,7 +76,7 @@ class DemSettings:
             raise ValueError("depth_max_m exceeds the spike length")
         if min(self.box_m) <= 0 or not 0 < self.packing_fraction < 0.74:
             raise ValueError("box_m must be positive and packing_fraction in (0, 0.74)")
-        if self.rolling_resistance < 0 or self.rolling_stiffness <= 0:
+        if (self.rolling_resistance or 0.0) < 0 or self.rolling_stiffness <= 0:
             raise ValueError("rolling_resistance must be ≥ 0 and rolling_stiffness > 0")
         if not 0 <= self.tip_angle_deg < 180:
             raise ValueError("tip_angle_deg must lie in [0, 180)")
@@ -110,6 +113,8 @@ def yade_parameters(soil: Soil, settings: DemSettings, out: Path) -> dict[str, A
         grain_density_kg_m3=soil.dem.grain_density_kg_m3,
         damping=soil.dem.damping,
     )
+    if settings.rolling_resistance is None:
+        params["rolling_resistance"] = soil.dem.rolling_resistance
     return params
 
 
@@ -138,6 +143,17 @@ def read_dem_trace(path: str | Path) -> DemTrace:
     """Read a trace CSV written by the YADE script (columns ``depth_m,force_n``)."""
     table = read_table(path, ("depth_m", "force_n"))
     return DemTrace(table.columns["depth_m"], table.columns["force_n"], table.meta)
+
+
+def ensemble_paths(folder: str | Path) -> list[Path]:
+    """Return the trace files of an ensemble folder (``seed_N.csv``), by seed."""
+    found = Path(folder).glob("seed_*.csv")
+    return sorted(found, key=lambda p: int(p.stem.removeprefix("seed_")))
+
+
+def read_dem_ensemble(folder: str | Path) -> list[DemTrace]:
+    """Read every trace of an ensemble folder, by seed."""
+    return [read_dem_trace(path) for path in ensemble_paths(folder)]
 
 
 def run_dem_profile(
@@ -187,18 +203,68 @@ def run_dem_profile(
     return read_dem_trace(out)
 
 
+def run_dem_ensemble(
+    soil: Soil,
+    folder: str | Path,
+    seeds: list[int],
+    settings: DemSettings | None = None,
+    jobs: int = 1,
+    progress: ProgressCallback | None = None,
+    header: dict[str, Any] | None = None,
+) -> list[DemTrace]:
+    """Run YADE once per packing seed into ``folder/seed_N.csv``, ``jobs`` at a time.
+
+    A seed whose trace is already there is kept, so an interrupted ensemble resumes.
+    ``progress('ensemble', fraction)`` reports the mean progress of the runs.
+    """
+    settings = settings or DemSettings()
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    todo = [s for s in seeds if not (folder / f"seed_{s}.csv").is_file()]
+    fractions = dict.fromkeys(todo, 0.0)
+    lock = threading.Lock()
+
+    def run(seed: int) -> None:
+        def report(phase: str, fraction: float) -> None:
+            with lock:
+                if phase == "settle":
+                    fractions[seed] = 0.3 * fraction
+                elif phase == "insert":
+                    fractions[seed] = 0.3 + 0.7 * fraction
+                if progress is not None and fractions:
+                    progress("ensemble", sum(fractions.values()) / len(fractions))
+
+        run_dem_profile(
+            soil, folder / f"seed_{seed}.csv", replace(settings, seed=seed), report, header
+        )
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for future in [pool.submit(run, seed) for seed in todo]:
+            future.result()
+    return [read_dem_trace(folder / f"seed_{s}.csv") for s in seeds]
+
+
 @dataclass(frozen=True)
 class DemProfileModel:
-    """A soil's YADE trace: the fitted quadratic as the force law, the raw trace beside it."""
+    """A soil's YADE trace: the fitted quadratic as the force law, the raw trace beside it.
+
+    With ``others`` (the rest of an ensemble over packings) the quadratic is fitted to
+    every trace together, so the feed-forward models the soil, not one packing of it; the
+    raw force stays the first trace's.
+    """
 
     trace: DemTrace
+    others: tuple[DemTrace, ...] | list[DemTrace] = ()
 
     name = "dem"
 
     @cached_property
     def quadratic(self) -> EmpiricalFit:
         """Return the quadratic fit of Sec. 3.3 (C1 in N/m², C2 in N/m)."""
-        return self.trace.fit()
+        traces = [self.trace, *self.others]
+        depth = np.concatenate([t.depth_m for t in traces])
+        force = np.concatenate([t.force_n for t in traces])
+        return fit_c1_c2(depth, force)
 
     def force(self, depth_m: ArrayLike) -> NDArray[np.float64]:
         """Return the fitted smooth force in N at each depth (m)."""

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from .dem import DemProfileModel, read_dem_trace
+from .dem import DemProfileModel, read_dem_ensemble, read_dem_trace
 from .empirical import EmpiricalModel
 from .feme import FemeModel
 from .parameters import Soil
@@ -42,6 +42,10 @@ def _empirical(soil: Soil) -> ForceModel:
 
 
 def _dem(soil: Soil) -> ForceModel:
+    if soil.dem is not None and soil.dem.ensemble is not None:
+        traces = read_dem_ensemble(soil.dem.ensemble)
+        if traces:
+            return DemProfileModel(traces[0], traces[1:])
     if soil.dem is None or soil.dem.profile is None:
         raise InputError(
             soil.path or soil.name,

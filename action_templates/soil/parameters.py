@@ -30,14 +30,18 @@ class EmpiricalParameters:
 
 @dataclass(frozen=True)
 class DemMaterial:
-    """Grain material for YADE-DEM (FrictMat) and the path of a recorded trace, if any."""
+    """Grain material for YADE-DEM and the recorded traces: one ``profile`` and/or an
+    ``ensemble`` folder of traces over packings. ``rolling_resistance`` is YADE's etaRoll
+    (0: spheres roll freely; angular grains resist rolling)."""
 
     young_pa: float
     poisson: float
     friction_angle_deg: float
     grain_density_kg_m3: float
     damping: float
+    rolling_resistance: float = 0.0
     profile: Path | None = None
+    ensemble: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -85,13 +89,16 @@ def soil_from_document(doc: Document) -> Soil:
     dem = None
     if "dem" in data:
         fields = dict(data["dem"])
-        profile = fields.pop("profile", None)
-        profile_path = None
-        if profile is not None:
-            profile_path = (doc.path.parent / profile).resolve()
-        dem = DemMaterial(**{k: float(v) for k, v in fields.items()}, profile=profile_path)
-    if data["preferred_model"] == "dem" and (dem is None or dem.profile is None):
-        raise doc.error(("preferred_model",), "'dem' needs a dem.profile trace")
+        paths = {}
+        for key in ("profile", "ensemble"):
+            given = fields.pop(key, None)
+            paths[key] = None if given is None else (doc.path.parent / given).resolve()
+        if paths["ensemble"] is not None and not paths["ensemble"].is_dir():
+            raise doc.error(("dem", "ensemble"), f"no such folder: {paths['ensemble']}")
+        dem = DemMaterial(**{k: float(v) for k, v in fields.items()}, **paths)
+    has_trace = dem is not None and (dem.profile is not None or dem.ensemble is not None)
+    if data["preferred_model"] == "dem" and not has_trace:
+        raise doc.error(("preferred_model",), "'dem' needs a dem.profile or dem.ensemble")
     if data["preferred_model"] == "empirical" and empirical is None:
         raise doc.error(("preferred_model",), "'empirical' needs an empirical block")
     return Soil(

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
-from .dem import DemProfileModel, read_dem_trace
+from .dem import DemProfileModel, DemTrace, ensemble_paths, read_dem_trace
 from .empirical import EmpiricalModel
 from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M, FemeModel
 from .models import build_model
@@ -40,11 +41,12 @@ TEXTURE_MAX = 0.5
 @dataclass(frozen=True)
 class Mismatch:
     """What a run's plant differs from the soil file by: two scale factors (dimensionless)
-    and, where ``texture_seed`` is set, the seed of its grain texture."""
+    and, where ``grain_seed`` is set, the seed of its grains: a fine soil's texture, the
+    packing a coarse soil's DEM ensemble is drawn from."""
 
     first: float
     second: float
-    texture_seed: int | None = None
+    grain_seed: int | None = None
 
     @classmethod
     def draw(cls, spread: float, rng: np.random.Generator) -> Mismatch:
@@ -80,10 +82,10 @@ def texture(soil: Soil, depth_m: np.ndarray, seed: int) -> np.ndarray:
 
 def _textured(law: TabulatedForce, soil: Soil, m: Mismatch) -> TabulatedForce:
     """Return ``law`` with the soil's grain texture on it, if the mismatch draws one."""
-    if m.texture_seed is None:
+    if m.grain_seed is None:
         return law
     return TabulatedForce(
-        law.name, law.depth_m, law.force_n * texture(soil, law.depth_m, m.texture_seed)
+        law.name, law.depth_m, law.force_n * texture(soil, law.depth_m, m.grain_seed)
     )
 
 
@@ -95,8 +97,8 @@ def _empirical(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, EmpiricalP
     )
     law = TabulatedForce.from_model(EmpiricalModel(constants), TRUTH_DEPTH_M, TRUTH_SAMPLES)
     description = f"empirical C1 = {constants.c1_n_m2:.1f} N/m², C2 = {constants.c2_n_m:.2f} N/m"
-    if m.texture_seed is not None:
-        description += f", grain texture {m.texture_seed}"
+    if m.grain_seed is not None:
+        description += f", grain texture {m.grain_seed}"
     return _textured(law, soil, m), description, constants
 
 
@@ -109,17 +111,32 @@ def _feme(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
     return _textured(law, soil, m), description, None
 
 
-def _dem(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
+def packing_of(soil: Soil, m: Mismatch) -> tuple[Path, DemTrace]:
+    """Return the DEM trace a plant uses: one packing of the soil's ensemble, drawn by
+    ``grain_seed``, or the soil's single profile."""
+    if soil.dem is not None and soil.dem.ensemble is not None:
+        paths = ensemble_paths(soil.dem.ensemble)
+        if paths:
+            index = 0 if m.grain_seed is None else m.grain_seed % len(paths)
+            return paths[index], read_dem_trace(paths[index])
     if soil.dem is None or soil.dem.profile is None or not soil.dem.profile.is_file():
         raise InputError(soil.path or soil.name, None, "dem.profile", "no DEM trace for the plant")
-    model = DemProfileModel(read_dem_trace(soil.dem.profile))
+    return soil.dem.profile, read_dem_trace(soil.dem.profile)
+
+
+def _dem(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
+    path, trace = packing_of(soil, m)
+    model = DemProfileModel(trace)
     depth = np.linspace(0.0, TRUTH_DEPTH_M, 4001)
     force = model.raw_force(depth)
     last = force[np.isfinite(force)][-1]
     force = np.where(np.isfinite(force), force, last) * m.first
     law = TabulatedForce("dem", depth, np.clip(force, 0.0, None))
-    deepest = model.trace.depth_m.max()
-    return law, f"YADE trace × {m.first:.3f} (held at its last value past {deepest:.3f} m)", None
+    deepest = trace.depth_m.max()
+    description = (
+        f"YADE trace {path.name} × {m.first:.3f} (held at its last value past {deepest:.3f} m)"
+    )
+    return law, description, None
 
 
 TruthBuilder = Callable[[Soil, Mismatch], tuple[TabulatedForce, str, EmpiricalParameters | None]]
