@@ -6,6 +6,7 @@ import numpy as np
 import pybullet
 import pytest
 
+from action_templates.bodies import GeophoneGeometry
 from action_templates.control.factory import make_controller
 from action_templates.control.geometry import orientation_error
 from action_templates.control.state import CartesianTarget
@@ -158,3 +159,65 @@ def test_short_insertion_per_controller(clay, controller):
     else:
         assert m.steady_state_error_mm < 0.3 * expected_lag_mm
         assert m.mean_spring_force_n < 0.25 * m.mean_force_n
+
+
+def _planted(truth, depth_m: float = 0.09):
+    """A geophone standing upright in the soil, its spike pushed ``depth_m`` in already."""
+    robot = bench_robot(truth)
+    housing = np.array([0.55, 0.0, -depth_m - GeophoneGeometry().spike_tip_z])
+    geophone = robot.scene.add_geophone("g", housing, np.array([0.0, 0.0, 0.0, 1.0]))
+    plant = robot.scene.start_soil("g")
+    plant.state.hole_depth_m = depth_m
+    return robot, geophone, plant
+
+
+def _tilt_under(robot, geophone, moment_nm: float, seconds: float) -> list[float]:
+    """Apply a moment about y every step; return the tilt (degrees) every 0.1 s."""
+    scene, tilts = robot.scene, []
+    for i in range(round(seconds / scene.timestep_s)):
+        geophone.kick(np.array([0.0, moment_nm * scene.timestep_s, 0.0]), scene.timestep_s)
+        q, dq = scene.arm.joint_state()
+        scene.step(scene.arm.bias_torque(q, dq))
+        if i % 100 == 99:
+            tilts.append(geophone.tilt_deg())
+    return tilts
+
+
+def test_a_planted_spike_rocks_at_the_free_winkler_stiffness(clay):
+    """A small moment M tilts a free spike of embedded length L by M / (n_h L⁴/36 − m g h):
+    the coupled lateral and rocking springs, not the n_h L⁴/4 of a spike held at the
+    surface (9 times stiffer); m g h is the geophone's own weight leaning over."""
+    truth, _ = clay
+    robot, geophone, plant = _planted(truth)
+    try:
+        length = 0.09
+        moment = 0.02 * truth.strength.moment_capacity_nm(length)  # elastic in every layer
+        tilt = _tilt_under(robot, geophone, moment, 1.0)[-1]
+        n_h = plant.config.subgrade_gradient_n_m3
+        com_above = GeophoneGeometry().spike_tip_z + length
+        lever = geophone.com_base_m[2] + com_above  # centre of mass over the surface, m
+        stiffness = n_h * length**4 / 36.0 - geophone.mass_kg * 9.80665 * lever
+        assert np.radians(tilt) == pytest.approx(moment / stiffness, rel=0.1)
+        assert np.all(plant.state.gaps_m == 0.0)  # nothing yielded
+    finally:
+        robot.close()
+
+
+def test_a_planted_spike_overturns_past_the_two_sided_short_pile_capacity(clay):
+    """Broms' reaction on both sides of a rotation point at L/√2: a free short spike in a
+    cohesionless soil carries M_u = (1 − 1/√2) K_p γ B L³ under a moment alone."""
+    truth, _ = clay
+    capacity = truth.strength.moment_capacity_nm(0.09)
+    strength = truth.strength
+    hand = (1 - 1 / np.sqrt(2)) * strength.passive_coefficient * strength.unit_weight_n_m3
+    hand *= strength.width_m * 0.09**3
+    assert capacity == pytest.approx(hand + 2.25 * strength.cohesion_pa * 0.008 * 0.09**2)
+    tilts = {}
+    for share in (0.6, 1.3):
+        robot, geophone, _ = _planted(truth)
+        try:
+            tilts[share] = _tilt_under(robot, geophone, share * capacity, 1.5)
+        finally:
+            robot.close()
+    assert tilts[0.6][-1] < 5.0 and tilts[0.6][-1] - tilts[0.6][-6] < 0.2  # it stands
+    assert tilts[1.3][-1] > 20.0  # it goes over

@@ -79,6 +79,7 @@ class InsertionTrace:
     measured_force_n: Vector
     feed_forward_n: Vector
     housing_force_n: Vector
+    lateral_m: Vector  # the tip's horizontal distance from its line, by the kinematics, m
 
     def columns(self) -> dict[str, Vector]:
         """Return the signals by column name, for CSV."""
@@ -94,7 +95,8 @@ class InsertionMetrics:
     ``steady_state_error_mm`` its size. Forces on the spike (``peak_force_n``,
     ``mean_force_n``) leave the housing's contact out (``peak_housing_force_n``);
     ``mean_spring_force_n`` is what the impedance spring carried, |f_e,3 − f_d,3|, with
-    everything the soil pushed back.
+    everything the soil pushed back; ``max_lateral_mm`` how far the tip strayed sideways from
+    its line (a compliant arm yielding to a rock).
     """
 
     steady_state_error_mm: float
@@ -105,6 +107,7 @@ class InsertionMetrics:
     mean_force_n: float
     mean_spring_force_n: float
     peak_housing_force_n: float
+    max_lateral_mm: float
 
 
 @dataclass(frozen=True)
@@ -140,6 +143,7 @@ def metrics_of(trace: InsertionTrace, settings: InsertionSettings) -> InsertionM
         mean_force_n=float(soil.mean()) if soil.size else 0.0,
         mean_spring_force_n=float(spring.mean()) if spring.size else 0.0,
         peak_housing_force_n=float(trace.housing_force_n.max(initial=0.0)),
+        max_lateral_mm=1000.0 * float(trace.lateral_m.max(initial=0.0)),
     )
 
 
@@ -178,7 +182,7 @@ def run_insertion(
         move = settings.move
         duration = settings.settle_s + move.duration_s + settings.hold_s
         steps = round(duration / robot.scene.timestep_s)
-        rows = np.zeros((steps, 8))
+        rows = np.zeros((steps, 9))
         down = np.array([0.0, 0.0, -1.0])
         noise = rng.normal(0.0, settings.force_noise_n, steps)
 
@@ -197,6 +201,7 @@ def run_insertion(
                 robot.sensed_force_z() + noise[i],
                 output.feed_forward_z,
                 plant.state.housing_force_n,
+                float(np.hypot(*(state.position[:2] - start[:2]))),
             )
             if on_step is not None and i % 100 == 0:
                 on_step(i / steps)

@@ -39,6 +39,7 @@ METRIC_COLUMNS = (
     "mean_force_n",
     "mean_spring_force_n",
     "peak_housing_force_n",
+    "max_lateral_mm",
 )
 #: The suite's insertion targets, m: short of full depth, where an over-pushing feed-forward
 #: shows, and the paper's full 90 mm, where the housing stops it.
@@ -179,6 +180,7 @@ def format_table(runs: Sequence[SuiteRun]) -> str:
         "mean N",
         "spring N",
         "housing N",
+        "lateral mm",
     )
     lines = ["".join(f"{h:<18}" if k < 2 else f"{h:>11}" for k, h in enumerate(headers))]
     for row in metric_rows(runs):

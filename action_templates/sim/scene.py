@@ -99,12 +99,13 @@ class DeploymentScene:
         if slot is None:
             return None
         position, orientation = self.slot_pose(slot)
-        geophone = self._new_geophone(name, position, orientation)
+        geophone = self.add_geophone(name, position, orientation)
         self._hold_in_rack(geophone)
         self.rack[name] = slot
         return slot
 
-    def _new_geophone(self, name: str, position: Vector, orientation: Vector) -> Geophone:
+    def add_geophone(self, name: str, position: Vector, orientation: Vector) -> Geophone:
+        """Create geophone ``name`` with its housing at a pose (m, quaternion), free."""
         geophone = Geophone(self.world.client, position, orientation)
         self.geophones[name] = geophone
         self.imus[name] = Imu(geophone, self._imu_noise_deg, self._imu_bias_deg, self.rng)
@@ -198,7 +199,7 @@ class DeploymentScene:
     def dock_new(self, name: str) -> Geophone:
         """Create geophone ``name`` already docked to the flange (a laboratory hand-over)."""
         position, orientation = Geophone.docked_pose(self.arm)
-        geophone = self._new_geophone(name, position, orientation)
+        geophone = self.add_geophone(name, position, orientation)
         geophone.dock(self.arm)
         return geophone
 

@@ -9,17 +9,23 @@ PyBullet is not a soil simulator (shared/facts.md: a few hundred rigid grains al
   p = max(p, d − F(d)/k): pushing on advances the hole at the yield force; stopping leaves
   the force at whatever holds the spike, up to F(d); the soil never pushes the spike back
   out, and pulling up meets no resistance (shaft friction on withdrawal is neglected).
-* **Lateral and rotational, elasto-plastic, growing with depth.** Winkler springs along the
-  embedded length with Terzaghi's (1955) subgrade reaction growing linearly with depth,
-  n_h z per unit length (n_h in N/m³; 2.2 MN/m³ for loose dry sand, the paper loosens its
-  soils), give a lateral stiffness n_h d²/2 at the surface crossing and a rocking stiffness
-  n_h d⁴/4 about it. Broms' (1964) ultimate soil reaction per unit length,
-  p_u(z) = 3 K_p γ z B + 9 c B with K_p = tan²(45° + φ/2), limits them: a lateral force of
-  1.5 K_p γ B d² + 9 c B d and an overturning moment about the surface of
-  K_p γ B d³ + 4.5 c B d² (the cohesionless and cohesive forms added, an assumption). Past
-  those the soil yields and the spike's rest position or rest axis moves with it, so a
-  released geophone stands where the moment it carries is below the limit and tilts — and
-  stays tilted — where it is not. Viscous damping (ratio ζ of each mode) keeps it stable.
+* **Lateral and rotational: a layered Winkler–Broms soil.** The spike's length is cut into
+  ``LAYERS`` soil layers, fixed in the soil. A layer at depth z that the spike has reached
+  pushes back on the spike's axis where it crosses the layer with a spring of Terzaghi's
+  (1955) subgrade reaction n_h z per unit length (n_h in N/m³; 2.2 MN/m³ for loose dry sand,
+  the paper loosens its soils) on the horizontal distance w of the axis from the hole's
+  centre line, beyond the layer's gap g: p = n_h z (|w| − g), towards the centre, at most
+  Broms' (1964) ultimate reaction p_u(z) = 3 K_p γ z B + 9 c B (:class:`Strength`, with γ and
+  c consistent with the vertical truth). Where p would exceed p_u the layer yields and its
+  gap grows to |w| − p_u / (n_h z): the hole widens, and stays wider. The layers' forces are
+  applied as one resultant at the surface crossing and one moment about it. So the spike is
+  free laterally within the soil's resistance; its lateral and rocking stiffness are coupled
+  (a free spike of embedded length L rocks at n_h L⁴/36, not n_h L⁴/4); its capacities are
+  those of a free short pile with the soil passive on both sides of a rotation point (about
+  0.29 K_p γ B L³ + 2.25 c B L² under a moment alone); and everything the insertion did
+  sideways — an arm that yielded, a controller that pushed — is left in the gaps, so how a
+  released geophone stands depends on how it went in. Viscous damping (ratio ζ of each mode)
+  keeps it stable.
 * **The housing.** A spike pushed (or sinking under the geophone's weight) past its own
   length brings the housing onto the surface, a stiff elastic contact.
 
@@ -30,7 +36,7 @@ controller uses by a seeded mismatch and the plant never reads the controller's 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet
@@ -52,25 +58,23 @@ class PlantConfig:
     damping_ratio: float = 0.5
 
 
+#: Soil layers along the spike's length for the lateral reaction.
+LAYERS = 24
+
+
 @dataclass
 class PlantState:
-    """The soil's memory of the spike: plastic depth, rest point and rest axis."""
+    """The soil's memory of the spike: plastic depth, the hole's centre line (where the
+    spike entered: a point on the surface and the axis) and each layer's gap (m)."""
 
     hole_depth_m: float = 0.0
-    rest_point: Vector | None = None
-    rest_axis: Vector | None = None
+    entry_point: Vector | None = None
+    entry_axis: Vector | None = None
+    gaps_m: Vector = field(default_factory=lambda: np.zeros(LAYERS))
     vertical_force_n: float = 0.0  # the soil's upward force on the spike, N
     housing_force_n: float = 0.0  # the surface's upward force on the housing, N
+    lateral_force_n: float = 0.0  # the size of the soil's horizontal force on the spike, N
     depth_m: float = 0.0
-
-
-def _rotate(vector: Vector, axis: Vector, angle: float) -> Vector:
-    """Rotate ``vector`` about the unit ``axis`` by ``angle`` rad (Rodrigues)."""
-    return (
-        vector * math.cos(angle)
-        + cross(axis, vector) * math.sin(angle)
-        + axis * np.dot(axis, vector) * (1.0 - math.cos(angle))
-    )
 
 
 class SoilPlant:
@@ -96,6 +100,11 @@ class SoilPlant:
         )
         self._mass = m
         self._rocking_inertia = geophone.rocking_inertia_kgm2
+        spike = geophone.geometry.spike_length_m
+        self._layer_m = spike / LAYERS
+        self._layer_depths = (np.arange(LAYERS) + 0.5) * self._layer_m
+        self._ultimate = truth.strength.ultimate_reaction(self._layer_depths) * self._layer_m
+        self._stiffness = self.config.subgrade_gradient_n_m3 * self._layer_depths * self._layer_m
         # Spin about the spike: soil friction, as a viscous term at a fifth of the explicit
         # stability limit for a 1 ms step.
         self._spin_damping = 0.2 * geophone.axial_inertia_kgm2 / 1e-3
@@ -141,47 +150,53 @@ class SoilPlant:
             physicsClientId=client,
         )
 
-        # Lateral: a spring at the surface crossing, its rest point yielding past Broms' limit.
+        # Lateral and rocking: the layers the spike has reached push its axis back towards
+        # the hole's centre line, beyond their gaps, at most with Broms' reaction.
         crossing = tip + axis * (depth / max(axis[2], 1e-3))
-        if state.rest_point is None:
-            state.rest_point = crossing.copy()
-            state.rest_axis = axis.copy()
-        offset = crossing - state.rest_point
-        offset[2] = 0.0
+        if state.entry_point is None:
+            state.entry_point = crossing.copy()
+            state.entry_axis = axis.copy()
+        reached = self._layer_depths < depth
+        z = self._layer_depths[reached]
+        along = z / max(axis[2], 1e-3)
+        points = crossing - along[:, None] * axis
+        centre = state.entry_point - (z / max(state.entry_axis[2], 1e-3))[:, None] * (
+            state.entry_axis
+        )
+        offset = (points - centre)[:, :2]
+        distance = np.hypot(offset[:, 0], offset[:, 1])
+        gaps = state.gaps_m[reached]
+        push = self._stiffness[reached] * np.clip(distance - gaps, 0.0, None)
+        limit = self._ultimate[reached]
+        yielding = push > limit
+        if yielding.any():
+            gaps[yielding] = (
+                distance[yielding] - limit[yielding] / self._stiffness[reached][yielding]
+            )
+            state.gaps_m[reached] = gaps
+            push = np.minimum(push, limit)
+        direction = np.zeros_like(offset)
+        np.divide(offset, distance[:, None], out=direction, where=distance[:, None] > 1e-12)
+        layer_forces = np.zeros((z.size, 3))
+        layer_forces[:, :2] = -push[:, None] * direction
+        resultant = layer_forces.sum(axis=0)
+        moment = np.cross(points - crossing, layer_forces).sum(axis=0)
+        state.lateral_force_n = float(np.hypot(resultant[0], resultant[1]))
+        # Damping of the lateral and rocking modes, on their free stiffnesses.
         k_lat = cfg.subgrade_gradient_n_m3 * embedded**2 / 2.0
-        limit = self.truth.lateral_limit_n(embedded)
-        spring = k_lat * offset
-        if np.linalg.norm(spring) > limit:
-            spring *= limit / np.linalg.norm(spring)
-            state.rest_point = crossing - spring / k_lat
-            state.rest_point[2] = crossing[2]
+        k_rot = cfg.subgrade_gradient_n_m3 * embedded**4 / 36.0
         velocity_at_crossing = linear + cross(angular, crossing - position)
         lateral_damping = 2 * cfg.damping_ratio * math.sqrt(k_lat * self._mass)
-        lateral = -spring - lateral_damping * np.array(
-            [velocity_at_crossing[0], velocity_at_crossing[1], 0.0]
-        )
+        resultant[:2] -= lateral_damping * velocity_at_crossing[:2]
         pybullet.applyExternalForce(
             body,
             -1,
-            lateral.tolist(),
+            resultant.tolist(),
             crossing.tolist(),
             pybullet.WORLD_FRAME,
             physicsClientId=client,
         )
-
-        # Rocking: a spring on the tilt from the rest axis, yielding past Broms' moment.
-        k_rot = cfg.subgrade_gradient_n_m3 * embedded**4 / 4.0
-        moment_limit = self.truth.moment_limit_nm(embedded)
-        tilt_axis = cross(state.rest_axis, axis)
-        sin_tilt = float(np.linalg.norm(tilt_axis))
-        torque = np.zeros(3)
-        if sin_tilt > 1e-12:
-            tilt_axis /= sin_tilt
-            tilt = math.asin(min(sin_tilt, 1.0))
-            elastic_tilt = min(tilt, moment_limit / k_rot)
-            if elastic_tilt < tilt:
-                state.rest_axis = _rotate(axis, tilt_axis, -elastic_tilt)
-            torque = -k_rot * elastic_tilt * tilt_axis
+        torque = moment
         rocking = angular - np.dot(angular, axis) * axis
         rocking_damping = 2 * cfg.damping_ratio * math.sqrt(k_rot * self._rocking_inertia)
         torque -= rocking_damping * rocking

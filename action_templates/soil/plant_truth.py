@@ -1,20 +1,64 @@
-"""The law a simulated soil obeys, and the lateral and overturning capacity it gives a spike.
+"""The law a simulated soil obeys, and the lateral strength it gives a spike.
 
-Broms (1964): the ultimate lateral soil reaction per unit length of a pile of width B is
-3 K_p γ z B in cohesionless soil and 9 c B in cohesive soil, K_p = tan²(45° + φ/2). Added
-(an assumption for soils with both), integrated over the embedded depth d they give a lateral
-capacity of 1.5 K_p γ B d² + 9 c B d (N) and an overturning moment about the surface of
-K_p γ B d³ + 4.5 c B d² (N·m).
+The vertical law F(d) (N against the depth d in m) is the plant's truth. The lateral
+resistance must come from the same soil: the file's unit weight γ, cohesion c and adhesion
+are scaled by one factor s so that the Fundamental Earth-Moving Equation for the vertical
+spike (:class:`~.feme.FemeModel`) pushes back as hard as the truth does over the spike's
+length, s = ∫₀ᴸ F dd / ∫₀ᴸ F_FEME dd (a single factor, so a truth's grain texture or a DEM
+trace's jumps average out). For the paper's clay granules the file's 350 kg/m³ gives about
+a quarter of Table 1's vertical force: s ≈ 4.
+
+Broms (1964): the ultimate lateral soil reaction per unit length of a pile of width B at
+depth z is p_u(z) = 3 K_p γ z B + 9 c B (cohesionless and cohesive forms added, an
+assumption for soils with both), K_p = tan²(45° + φ/2). The plant applies it layer by layer
+along the spike, on both sides of a rotation point, so the capacities of a free short spike
+follow from it: under a moment alone M_u = (1 − 1/√2) K_p γ B L³ + (9/4) c B L², under a
+force at the surface alone H_u = 3 (2^(-2/3) − 1/2) K_p γ B L² + 9 (√2 − 1) c B L.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
-from .feme import SPIKE_DIAMETER_M
+import numpy as np
+
+from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M, FemeModel
 from .parameters import EmpiricalParameters, Soil
 from .tabulated import TabulatedForce
+
+
+@dataclass(frozen=True)
+class Strength:
+    """The soil's lateral strength for Broms' reaction: γ (N/m³), c (Pa), K_p, B (m)."""
+
+    unit_weight_n_m3: float
+    cohesion_pa: float
+    passive_coefficient: float
+    width_m: float = SPIKE_DIAMETER_M
+
+    def ultimate_reaction(self, depth_m: np.ndarray) -> np.ndarray:
+        """Return Broms' p_u(z) = 3 K_p γ z B + 9 c B, N per m of spike."""
+        b = self.width_m
+        return 3.0 * self.passive_coefficient * self.unit_weight_n_m3 * depth_m * b + 9.0 * (
+            self.cohesion_pa * b
+        )
+
+    def moment_capacity_nm(self, length_m: float) -> float:
+        """Return the overturning capacity of a free short spike under a moment alone, N·m."""
+        k_gamma_b = self.passive_coefficient * self.unit_weight_n_m3 * self.width_m
+        return (1.0 - 1.0 / math.sqrt(2.0)) * k_gamma_b * length_m**3 + 2.25 * (
+            self.cohesion_pa * self.width_m * length_m**2
+        )
+
+    def force_capacity_n(self, length_m: float) -> float:
+        """Return the lateral capacity of a free short spike under a force at the surface, N."""
+        k_gamma_b = self.passive_coefficient * self.unit_weight_n_m3 * self.width_m
+        return (
+            3.0 * (2.0 ** (-2.0 / 3.0) - 0.5) * k_gamma_b * length_m**2
+            + 9.0 * (math.sqrt(2.0) - 1.0) * self.cohesion_pa * self.width_m * length_m
+        )
 
 
 @dataclass(frozen=True)
@@ -26,16 +70,13 @@ class PlantTruth:
     description: str
     constants: EmpiricalParameters | None = None  # the true C1, C2 when the law is eq. 6
 
-    def lateral_limit_n(self, depth_m: float) -> float:
-        """Return Broms' lateral capacity of the embedded spike, N."""
-        k_p, gamma, c, b = self._broms()
-        return 1.5 * k_p * gamma * b * depth_m**2 + 9.0 * c * b * depth_m
-
-    def moment_limit_nm(self, depth_m: float) -> float:
-        """Return Broms' overturning capacity about the surface, N·m."""
-        k_p, gamma, c, b = self._broms()
-        return k_p * gamma * b * depth_m**3 + 4.5 * c * b * depth_m**2
-
-    def _broms(self) -> tuple[float, float, float, float]:
-        k_p = math.tan(math.radians(45.0 + self.soil.friction_angle_deg / 2.0)) ** 2
-        return k_p, self.soil.unit_weight_n_m3, self.soil.cohesion_pa, SPIKE_DIAMETER_M
+    @cached_property
+    def strength(self) -> Strength:
+        """Return the lateral strength consistent with the vertical law (module doc)."""
+        soil = self.soil
+        depth = np.linspace(0.0, SPIKE_LENGTH_M, 181)
+        truth = np.array([self.law.force(d) for d in depth])
+        feme = FemeModel(soil).force(depth)
+        scale = float(np.trapezoid(truth, depth) / max(np.trapezoid(feme, depth), 1e-12))
+        k_p = math.tan(math.radians(45.0 + soil.friction_angle_deg / 2.0)) ** 2
+        return Strength(scale * soil.unit_weight_n_m3, scale * soil.cohesion_pa, k_p)

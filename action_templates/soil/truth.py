@@ -148,7 +148,8 @@ TRUTH_BUILDERS: dict[str, TruthBuilder] = {
 
 
 def default_truth(soil: Soil) -> str:
-    """Return the truth a soil is simulated with: its DEM trace if preferred, else C1/C2."""
+    """Return the truth a soil is simulated with: its DEM trace (one packing of its ensemble)
+    if the DEM is preferred, else C1/C2 (or the FEME)."""
     if soil.preferred_model == "dem":
         return "dem"
     return "empirical" if soil.empirical is not None else "feme"
