@@ -176,17 +176,26 @@ def test_a_bug_or_ctrl_c_stops_the_run_after_writing_what_it_reached(
     assert (out / "recording.rrd").stat().st_size > 10_000
 
 
-def test_a_tilted_geophone_is_reseated(tmp_path: Path):
-    """With the hand, seed 1 of the lab layout tilts the third geophone past 7°."""
-    layout = (
-        (WORLDS_DIR / "lab_three_soils.yaml")
-        .read_text()
-        .replace("end_effector: docking", "end_effector: hand")
-    )
-    path = tmp_path / "lab_hand.yaml"
-    path.write_text(layout)
+def test_a_tilted_geophone_is_reseated(tmp_path: Path, monkeypatch):
+    """The first release of the third geophone kicks it over (20 mN·m·s, as a sticky hand
+    might); the rover re-seats it and it stands."""
+    import numpy as np
+
+    from action_templates.sim.scene import DeploymentScene
+
+    original = DeploymentScene.release
+    kicked: list[str] = []
+
+    def release(self, name, kick_nms=None):
+        if name == "g3" and not kicked:
+            kicked.append(name)
+            kick_nms = np.array([0.02, 0.0, 0.0])
+        return original(self, name, kick_nms)
+
+    monkeypatch.setattr(DeploymentScene, "release", release)
     out = tmp_path / "out"
-    assert main(["deploy-network", str(path), "--out", str(out), "--seed", "1", "--no-record"]) == 0
+    layout = WORLDS_DIR / "lab_three_soils.yaml"
+    assert main(["deploy-network", str(layout), "--out", str(out), "--no-record"]) == 0
     report = json.loads((out / "report.json").read_text())
     actions = [step["action"] for step in report["plan"]]
     assert "reseat(rover, g3, site_martian_box)" in actions
