@@ -153,7 +153,8 @@ def run_insertion_trial(spec: InsertionTrial) -> dict[str, Any]:
     first = values.get("soil.c1", 1.0)
     if default_truth(soil) == "empirical":
         first *= density  # C1 ∝ γ: the weight term of eq. 6
-    mismatch = Mismatch(first, values.get("soil.c2", 1.0))
+    grains = spec.seed * 100_003 + spec.trial  # each trial meets its own grains
+    mismatch = Mismatch(first, values.get("soil.c2", 1.0), grains)
     truth = plant_truth(varied, "default", mismatch)
     settings = InsertionSettings(
         depth_m=spec.target_mm / 1000.0,
