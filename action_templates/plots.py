@@ -154,6 +154,45 @@ def plot_soil_forces(panels: Sequence[TracePanel], path: str | Path) -> Path:
     return _save(fig, plt, path)
 
 
+def plot_stiffness_sweep(rows: Sequence[dict], path: str | Path) -> Path:
+    """Save the signed steady-state error against the impedance stiffness K_z: a panel per
+    soil (columns) and target (rows), a line per controller (the stiff one a flat line)."""
+    plt = _pyplot()
+    soils = sorted({r["soil"] for r in rows})
+    targets = sorted({r["target_mm"] for r in rows})
+    fig, axes = plt.subplots(
+        len(targets), len(soils), figsize=(3.8 * len(soils), 3.2 * len(targets)), squeeze=False
+    )
+    stiffnesses = sorted({float(r["stiffness_n_m"]) for r in rows if r["stiffness_n_m"] != ""})
+    for row, target in enumerate(targets):
+        for col, soil in enumerate(soils):
+            ax = axes[row][col]
+            mine = [r for r in rows if (r["soil"], r["target_mm"]) == (soil, target)]
+            for name in sorted({r["controller"] for r in mine}):
+                color, style = CONTROLLER_STYLES.get(name, ("0.3", "-"))
+                points = sorted(
+                    (float(r["stiffness_n_m"] or "nan"), r["signed_error_mm"])
+                    for r in mine
+                    if r["controller"] == name
+                )
+                if name == "state_space":
+                    ax.axhline(points[0][1], color=color, ls=style, lw=1.2, label=name)
+                    continue
+                ax.plot(*zip(*points, strict=True), style, marker="o", color=color, label=name)
+            ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_xscale("log")
+            ax.minorticks_off()
+            ax.set_xticks(stiffnesses, [f"{k:g}" for k in stiffnesses])
+            ax.set_title(f"{soil}, target {target:g} mm", fontsize=9)
+            ax.grid(True, alpha=0.3)
+            if row == len(targets) - 1:
+                ax.set_xlabel("$K_z$ [N/m]")
+        axes[row][0].set_ylabel("signed error at rest [mm]\n(+: too deep)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, plt, path)
+
+
 def _save(fig, plt, path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -125,3 +125,18 @@ def test_experiment_rejects_bad_arguments(capsys):
     assert main(["experiment", "--mismatch", "1.5"]) == 2
     assert "mismatch" in capsys.readouterr().err
     assert main(["experiment", "--soils", "moon_cheese"]) == 2
+
+
+def test_a_stiffness_sweep_scales_plain_impedance_by_force_over_k():
+    from action_templates.experiment.suite import metric_rows, run_suite
+
+    settings = SuiteSettings(
+        controllers=("state_space", "impedance"), targets_m=(0.05,), stiffnesses_n_m=(300.0, 2000.0)
+    )
+    rows = metric_rows(run_suite([resolve_soil("martian_simulant")], settings))
+    assert len(rows) == 3  # the stiff controller runs once
+    plain = {
+        r["stiffness_n_m"]: r["signed_error_mm"] for r in rows if r["controller"] == "impedance"
+    }
+    assert plain[300.0] < plain[2000.0] < 0  # short of the target, less so when stiffer
+    assert plain[300.0] / plain[2000.0] == pytest.approx(2000.0 / 300.0, rel=0.3)

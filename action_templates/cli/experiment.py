@@ -14,11 +14,12 @@ from ..experiment.suite import (
     DEFAULT_TARGETS_M,
     SuiteSettings,
     format_table,
+    metric_rows,
     run_suite,
     soil_truth,
     write_outputs,
 )
-from ..plots import TracePanel, plot_depth_tracking, plot_soil_forces
+from ..plots import TracePanel, plot_depth_tracking, plot_soil_forces, plot_stiffness_sweep
 from ..progress import ProgressBar
 from ..recording.rerun_recorder import RerunRecorder
 from ..soil.feme import SPIKE_LENGTH_M
@@ -79,6 +80,15 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="insertion targets below the surface, mm, each ≤ the 90 mm spike (70 90)",
     )
     experiment.add_argument(
+        "--stiffness-n-m",
+        nargs="+",
+        type=float,
+        default=[1000.0],
+        metavar="K",
+        help="the impedance controllers' vertical stiffness K_z, N/m; several make a sweep and "
+        "DIR/stiffness.png (1000)",
+    )
+    experiment.add_argument(
         "--record",
         type=Path,
         metavar="FILE.rrd",
@@ -122,6 +132,8 @@ def _check_mismatch(value: float) -> None:
 def run_experiment(args: argparse.Namespace) -> int:
     """Run the suite, write its outputs and print the table."""
     _check_mismatch(args.mismatch)
+    if min(args.stiffness_n_m) <= 0:
+        raise InputError("--stiffness-n-m", None, "stiffness", "stiffnesses must be positive")
     if not all(0 < d <= 1000 * SPIKE_LENGTH_M for d in args.depth_mm):
         raise InputError(
             "--depth-mm", None, "depth_mm", f"targets must lie in (0, 90] mm, got {args.depth_mm}"
@@ -134,13 +146,19 @@ def run_experiment(args: argparse.Namespace) -> int:
         ff_model=args.ff_model,
         seed=args.seed,
         targets_m=tuple(d / 1000.0 for d in args.depth_mm),
+        stiffnesses_n_m=tuple(args.stiffness_n_m),
     )
     runs = run_suite(soils, settings, ProgressBar("experiment"))
     paths = write_outputs(runs, args.out)
     panels = []
     full = max(settings.targets_m)  # the figures show the paper's full-depth insertion
+    shown = 1000.0 if 1000.0 in settings.stiffnesses_n_m else settings.stiffnesses_n_m[0]
     for soil in soils:
-        mine = [run for run in runs if run.soil == soil.name and run.target_m == full]
+        mine = [
+            run
+            for run in runs
+            if run.soil == soil.name and run.target_m == full and run.stiffness_n_m in (None, shown)
+        ]
         first = mine[0].result.trace
         forced = [r for r in mine if r.result.controller in ("state_space", *FEED_FORWARD)]
         panels.append(
@@ -163,6 +181,9 @@ def run_experiment(args: argparse.Namespace) -> int:
         )
     plot_depth_tracking(panels, args.out / "fig6.png")
     plot_soil_forces(panels, args.out / "fig7.png")
+    if len(settings.stiffnesses_n_m) > 1:
+        plot_stiffness_sweep(metric_rows(runs), args.out / "stiffness.png")
+        print(f"wrote {args.out / 'stiffness.png'}")
     for soil in soils:
         run = next(r for r in runs if r.soil == soil.name)
         print(f"{soil.name}: plant {run.truth.description}; feed-forward {run.feed_forward}")

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from ..control import CONTROLLER_NAMES
 from ..control.factory import make_controller
+from ..control.impedance import ImpedanceGains
 from ..control.state import CartesianTarget
 from ..control.trajectory import TrapezoidalMove
 from ..robot.frames import DOWN, NOMINAL_TIP
@@ -160,10 +161,12 @@ def run_insertion(
     settings: InsertionSettings | None = None,
     plant_config: PlantConfig | None = None,
     on_step: Callable[[float], None] | None = None,
+    gains: ImpedanceGains | None = None,
 ) -> InsertionResult:
     """Simulate one insertion and return its trace and metrics.
 
-    ``on_step(fraction)`` is called every 100 ms of simulated time for progress.
+    ``on_step(fraction)`` is called every 100 ms of simulated time for progress; ``gains``
+    set an impedance controller's stiffness (default: the paper's).
     """
     settings = settings or InsertionSettings()
     rng = np.random.default_rng(settings.seed)
@@ -177,7 +180,7 @@ def run_insertion(
         robot.scene.arm.reset(posture)
         robot.hand_over("g1")
         plant = robot.scene.start_soil("g1", plant_config)
-        controller = make_controller(controller_name, posture, feed_forward_law, surface_z)
+        controller = make_controller(controller_name, posture, feed_forward_law, surface_z, gains)
         controller.reset()
         move = settings.move
         duration = settings.settle_s + move.duration_s + settings.hold_s

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..control import FEED_FORWARD_CONTROLLERS
+from ..control.impedance import ImpedanceGains
 from ..soil.empirical import EmpiricalModel
 from ..soil.models import build_model
 from ..soil.parameters import Soil
@@ -31,6 +32,7 @@ METRIC_COLUMNS = (
     "soil",
     "controller",
     "target_mm",
+    "stiffness_n_m",
     "steady_state_error_mm",
     "signed_error_mm",
     "max_tracking_error_mm",
@@ -57,6 +59,9 @@ class SuiteSettings:
     seed: int = 0
     insertion: InsertionSettings = field(default_factory=InsertionSettings)
     targets_m: tuple[float, ...] = DEFAULT_TARGETS_M
+    #: Vertical stiffnesses K_z of the impedance controllers, N/m (a sweep when several;
+    #: the stiff controller has none and runs once).
+    stiffnesses_n_m: tuple[float, ...] = (1000.0,)
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,7 @@ class SuiteRun:
     feed_forward: str
     result: InsertionResult
     target_m: float
+    stiffness_n_m: float | None = None  # K_z of an impedance controller, N/m
 
 
 def soil_truth(soil: Soil, settings: SuiteSettings) -> PlantTruth:
@@ -99,14 +105,22 @@ def run_suite(
 ) -> list[SuiteRun]:
     """Run every controller on every soil to every target depth."""
     runs = []
-    cases = [(t, c) for t in settings.targets_m for c in settings.controllers]
+    cases = [
+        (t, c, None if c == "state_space" else k)
+        for t in settings.targets_m
+        for c in settings.controllers
+        for k in (settings.stiffnesses_n_m[:1] if c == "state_space" else settings.stiffnesses_n_m)
+    ]
     total = len(soils) * len(cases)
     for i, soil in enumerate(soils):
         truth = soil_truth(soil, settings)
         law, law_text = feed_forward_law(soil, truth, settings)
-        for j, (target, controller) in enumerate(cases):
+        for j, (target, controller, stiffness) in enumerate(cases):
             done = i * len(cases) + j
             label = f"{soil.name}/{controller}/{1000 * target:.0f} mm"
+            gains = None
+            if stiffness is not None:
+                gains = ImpedanceGains(translational_n_m=(1000.0, 1000.0, stiffness))
 
             def report(fraction: float, label: str = label, done: int = done) -> None:
                 if progress is not None:
@@ -118,8 +132,9 @@ def run_suite(
                 law if controller in FEED_FORWARD_CONTROLLERS else None,
                 replace(settings.insertion, depth_m=target),
                 on_step=report,
+                gains=gains,
             )
-            runs.append(SuiteRun(soil.name, truth, law_text, result, target))
+            runs.append(SuiteRun(soil.name, truth, law_text, result, target, stiffness))
     if progress is not None:
         progress("done", 1.0)
     return runs
@@ -132,6 +147,7 @@ def metric_rows(runs: Sequence[SuiteRun]) -> list[dict[str, object]]:
             "soil": run.soil,
             "controller": run.result.controller,
             "target_mm": round(1000 * run.target_m, 1),
+            "stiffness_n_m": "" if run.stiffness_n_m is None else run.stiffness_n_m,
             **asdict(run.result.metrics),
         }
         for run in runs
@@ -151,7 +167,9 @@ def write_outputs(runs: Sequence[SuiteRun], out: Path) -> list[Path]:
     paths = [metrics]
     for run in runs:
         target = f"{1000 * run.target_m:.0f}mm"
-        path = out / "traces" / f"{run.soil}_{run.result.controller}_{target}.csv"
+        stiffness = "" if run.stiffness_n_m is None else f"_K{run.stiffness_n_m:g}"
+        name = f"{run.soil}_{run.result.controller}_{target}{stiffness}.csv"
+        path = out / "traces" / name
         columns = run.result.trace.columns()
         with path.open("w", newline="", encoding="utf-8") as f:
             f.write(f"# soil: {run.soil}\n# controller: {run.result.controller}\n")
@@ -172,6 +190,7 @@ def format_table(runs: Sequence[SuiteRun]) -> str:
         "soil",
         "controller",
         "target mm",
+        "K_z N/m",
         "|err| mm",
         "err mm",
         "max err mm",
@@ -186,6 +205,6 @@ def format_table(runs: Sequence[SuiteRun]) -> str:
     for row in metric_rows(runs):
         values = list(row.values())
         text = f"{values[0]:<18}{values[1]:<18}"
-        text += "".join(f"{v:11.3f}" for v in values[2:])
+        text += "".join(f"{v:11.3f}" if isinstance(v, float) else f"{v!s:>11}" for v in values[2:])
         lines.append(text)
     return "\n".join(lines)
