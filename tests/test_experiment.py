@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from action_templates.cli import main
@@ -140,3 +141,17 @@ def test_a_stiffness_sweep_scales_plain_impedance_by_force_over_k():
     }
     assert plain[300.0] < plain[2000.0] < 0  # short of the target, less so when stiffer
     assert plain[300.0] / plain[2000.0] == pytest.approx(2000.0 / 300.0, rel=0.3)
+
+
+def test_the_adaptive_feed_forward_learns_through_a_noisy_sensor():
+    from action_templates.experiment.insertion import InsertionSettings, run_insertion
+    from action_templates.soil.truth import Mismatch, controller_law
+
+    soil = resolve_soil("clay_particles")
+    truth = plant_truth(soil, "default", Mismatch(1.3, 1.3, 11))  # 30 % harder, textured
+    settings = InsertionSettings(depth_m=0.07, force_noise_n=0.3)  # σ 0.3 N every reading
+    result = run_insertion("impedance_aff", truth, controller_law(soil), settings)
+    assert abs(result.metrics.signed_error_mm) < 0.5
+    measured = result.trace.measured_force_n[result.trace.true_depth_m > 0.01]
+    truth_force = result.trace.soil_force_n[result.trace.true_depth_m > 0.01]
+    assert np.std(measured - truth_force) > 0.2  # the sensor really was that noisy

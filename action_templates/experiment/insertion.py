@@ -68,8 +68,8 @@ class InsertionTrace:
     ``soil_force_n`` is the plant's vertical force on the spike (the truth) and
     ``housing_force_n`` the surface's on the housing, once a spike pushed past its length
     brings it down; ``measured_force_n`` is what the force sensor in the docking interface
-    reads, tared for the geophone's weight, plus the sensor noise: it feels both, and the
-    geophone's inertia.
+    read at the start of the step, tared for the geophone's weight, with the sensor's noise —
+    the reading the controllers use: it feels both forces and the geophone's inertia.
     """
 
     time_s: Vector
@@ -148,10 +148,11 @@ def metrics_of(trace: InsertionTrace, settings: InsertionSettings) -> InsertionM
     )
 
 
-def bench_robot(truth: PlantTruth, seed: int = 0) -> Robot:
-    """Return the rover's arm over flat ground with soil ``truth`` under it and nothing held."""
+def bench_robot(truth: PlantTruth, seed: int = 0, force_noise_n: float = 0.0) -> Robot:
+    """Return the rover's arm over flat ground with soil ``truth`` under it and nothing held;
+    its force sensor has noise of σ ``force_noise_n`` (N)."""
     scene = DeploymentScene(truth.soil.gravity_m_s2, lambda x, y: truth, [], seed=seed)
-    return Robot(scene)
+    return Robot(scene, force_noise_n=force_noise_n, noise_seed=seed)
 
 
 def run_insertion(
@@ -169,8 +170,7 @@ def run_insertion(
     set an impedance controller's stiffness (default: the paper's).
     """
     settings = settings or InsertionSettings()
-    rng = np.random.default_rng(settings.seed)
-    robot = bench_robot(truth, settings.seed)
+    robot = bench_robot(truth, settings.seed, settings.force_noise_n)
     try:
         surface_z = robot.height_at(*settings.site_xy)
         start = np.array([*settings.site_xy, surface_z])
@@ -187,7 +187,6 @@ def run_insertion(
         steps = round(duration / robot.scene.timestep_s)
         rows = np.zeros((steps, 9))
         down = np.array([0.0, 0.0, -1.0])
-        noise = rng.normal(0.0, settings.force_noise_n, steps)
 
         def target_at(t: float) -> CartesianTarget:
             covered, speed, acceleration = move.at(t - settings.settle_s)
@@ -201,7 +200,7 @@ def run_insertion(
                 surface_z - state.position[2],
                 plant.state.depth_m,
                 plant.state.vertical_force_n,
-                robot.sensed_force_z() + noise[i],
+                state.tool_force_z,  # what the sensor read, noise and all
                 output.feed_forward_z,
                 plant.state.housing_force_n,
                 float(np.hypot(*(state.position[:2] - start[:2]))),

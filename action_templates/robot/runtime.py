@@ -63,10 +63,19 @@ def _rotate_z(vector: Vector, yaw: float) -> Vector:
 class Robot:
     """The robot as its software sees it, acting on a simulated world."""
 
-    def __init__(self, scene: DeploymentScene, odometry_drift: float = 0.0) -> None:
+    def __init__(
+        self,
+        scene: DeploymentScene,
+        odometry_drift: float = 0.0,
+        force_noise_n: float = 0.0,
+        noise_seed: int = 0,
+    ) -> None:
         self.scene = scene
         #: Odometry error per metre driven (1 σ per horizontal axis, dimensionless).
         self.odometry_drift = odometry_drift
+        #: The force sensor's noise, 1 σ per reading, N (its own seeded generator).
+        self.force_noise_n = force_noise_n
+        self._noise = np.random.default_rng(noise_seed)
         #: Where the rover really is minus where its odometry says it is (m, world frame).
         self.odometry_error = np.zeros(3)
         self.held: HeldGeophone | None = None
@@ -306,13 +315,16 @@ class Robot:
     # -- perception ------------------------------------------------------------------------
     def sensed_force_z(self) -> float:
         """Return the vertical force the docking interface's sensor reads, tared for the
-        held geophone's weight (N, up positive)."""
+        held geophone's weight, with the sensor's noise (N, up positive)."""
         if self.held is None:
             return 0.0
         geophone = self.scene.geophones[self.held.name]
-        return float(
+        force = (
             self.scene.docking_force(self.held.name)[2] + geophone.mass_kg * self.scene.gravity_m_s2
         )
+        if self.force_noise_n > 0.0:
+            force += self._noise.normal(0.0, self.force_noise_n)
+        return float(force)
 
     def imu_tilt_deg(self, name: str, samples: int) -> float:
         """Return the tilt of geophone ``name`` its IMU reads, averaged over samples, degrees."""
