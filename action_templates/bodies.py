@@ -1,4 +1,4 @@
-"""The geometry of the bodies the robot handles: the arm's flange and the geophone dummy.
+"""The geometry of the bodies: the rover's deck, the arm's flange and the geophone dummy.
 
 Pure numbers (m), shared by the simulation, the robot runtime and the process models; the
 URDF of the geophone (``worlds/geophone.urdf``) is built to these dimensions.
@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: Height of the arm's base above the ground on the rover's deck, m.
+DECK_HEIGHT_M = 0.25
 #: The flange (tool mounting face), m along link 7's z axis from its frame.
 FLANGE_OFFSET_M = 0.045
 

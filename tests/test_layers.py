@@ -15,12 +15,23 @@ from action_templates.paths import PROJECT_ROOT
 PACKAGE = PROJECT_ROOT / "action_templates"
 
 
+def _runtime_nodes(tree: ast.AST):
+    """Yield every node that runs: all of them but the bodies of ``if TYPE_CHECKING:``."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, ast.If) and getattr(node.test, "id", "") == "TYPE_CHECKING":
+            yield from (n for child in node.orelse for n in ast.walk(child))
+            continue
+        yield node
+        yield from _runtime_nodes(node)
+
+
 def _imports(path: Path) -> list[str]:
-    """Return the absolute module names a file imports (anywhere in it)."""
+    """Return the absolute module names a file imports when it runs (anywhere in it, type
+    hints under ``if TYPE_CHECKING:`` left out)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = ".".join(path.relative_to(PROJECT_ROOT).with_suffix("").parts[:-1])
     names = []
-    for node in ast.walk(tree):
+    for node in _runtime_nodes(tree):
         if isinstance(node, ast.Import):
             names += [alias.name for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
@@ -80,3 +91,16 @@ def test_loading_templates_imports_no_simulator():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=PROJECT_ROOT
     )
     assert proc.stdout.strip() == "[]", proc.stdout + proc.stderr
+
+
+def test_process_models_and_templates_reach_the_simulator_only_through_the_runtime_object():
+    """Process models get the robot in their situation; importing one must not load the
+    simulator, not even from inside a function (templates import every model they name)."""
+    for parts, imports in _modules():
+        if parts[0] in ("process", "templates", "model", "control"):
+            bad = [
+                n
+                for n in imports
+                if n.startswith(("action_templates.sim", "action_templates.robot.runtime"))
+            ]
+            assert not bad, (parts, bad)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..bodies import DECK_HEIGHT_M
 from ..robot.frames import FACE, NOMINAL_TIP, STOW_POSTURE
 from .base import Feasibility, Option, Outcome, Situation, unreachable
 from .release import tilt_reading
@@ -259,8 +260,6 @@ class CameraImage:
 
     def eye(self, situation: Situation, base_pose: tuple[float, float, float]) -> np.ndarray:
         """Return the camera's position for a believed base pose (believed world, m)."""
-        from ..sim.scene import DECK_HEIGHT_M  # a constant; the robot has loaded the sim
-
         p, (x, y, yaw) = self.parameters, base_pose
         left = np.array([-math.sin(yaw), math.cos(yaw), 0.0])
         return (

@@ -30,7 +30,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from ..bodies import GeophoneGeometry
+from ..bodies import DECK_HEIGHT_M, GeophoneGeometry
 from ..control.geometry import (
     quat_conjugate,
     quat_multiply,
@@ -43,7 +43,7 @@ from ..control.joint import JointController, minimum_jerk
 from ..control.state import CartesianTarget, ControlOutput, RobotState
 from ..control.trajectory import TrapezoidalMove
 from ..sim.camera import render_rgb
-from ..sim.scene import DECK_HEIGHT_M, RACK_SLOTS, DeploymentScene
+from ..sim.scene import RACK_SLOTS, DeploymentScene
 from .frames import DOWN, FACE, STOW_POSTURE, HeldGeophone
 
 Vector = NDArray[np.float64]

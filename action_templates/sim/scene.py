@@ -19,7 +19,7 @@ import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
-from ..bodies import GeophoneGeometry
+from ..bodies import DECK_HEIGHT_M, GeophoneGeometry
 from ..control.geometry import yaw_quaternion
 from ..soil.plant_truth import PlantTruth
 from .arm import Arm
@@ -30,8 +30,6 @@ from .soil_plant import PlantConfig, SoilPlant
 from .world import World
 
 Vector = NDArray[np.float64]
-#: Height of the arm's base above the ground on the rover's deck, m.
-DECK_HEIGHT_M = 0.25
 #: Rack slots in the rover frame (x forward, y left), m: the docking face's position.
 RACK_SLOTS = ((-0.10, 0.45, 0.18), (0.05, 0.45, 0.18), (0.20, 0.45, 0.18), (-0.10, -0.45, 0.18))
 END_EFFECTORS = ("docking", "hand")
