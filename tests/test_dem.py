@@ -170,3 +170,20 @@ def test_an_ensemble_runs_in_parallel_resumes_and_fits_all_packings(tmp_path: Pa
     alone = traces[0].fit()
     assert both.samples == sum(t.depth_m[t.depth_m > 0].size for t in traces) > alone.samples
     assert len(read_dem_ensemble(tmp_path)) == 2
+
+
+def test_the_shipped_basalt_ensemble_reads_back():
+    from action_templates.paths import SOILS_DIR
+    from action_templates.soil.dem import ensemble_paths, read_dem_ensemble
+
+    folder = SOILS_DIR / "profiles" / "basalt_rocks_ensemble"
+    assert [p.stem for p in ensemble_paths(folder)] == [f"seed_{s}" for s in range(1, 9)]
+    traces = read_dem_ensemble(folder)
+    assert [t.meta["seed"] for t in traces] == list(range(1, 9))
+    assert all(
+        t.meta["tip_angle_deg"] == 60.0 and t.meta["rolling_resistance"] == 0 for t in traces
+    )
+    peaks = [t.force_n.max() for t in traces]
+    assert len({round(p, 3) for p in peaks}) == 8  # eight packings, eight different beds
+    fit = DemProfileModel(traces[0], traces[1:]).quadratic
+    assert 0 < fit.c1_n_m2 * 0.09**2 + fit.c2_n_m * 0.09 < 20.0
