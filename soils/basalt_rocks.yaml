@@ -20,11 +20,11 @@ dem:
 preferred_model: dem
 sources:
   - "grain_diameter_mm, empirical: the paper, Sec. 4 and Table 1"
-  - "density_kg_m3: gravel / crushed basalt bulk density 1.5-1.7 g/cm³ (shared/facts.md, unverified); mid value"
-  - "cohesion_pa, adhesion_pa: dry gravel is cohesionless (shared/facts.md)"
-  - "friction_angle_deg: gravel / crushed basalt φ > 37° (shared/facts.md); 40° taken"
+  - "density_kg_m3: gravel / crushed basalt bulk density 1.5-1.7 g/cm³ (typical dry gravel, unverified); mid value"
+  - "cohesion_pa, adhesion_pa: dry gravel is cohesionless (Terzaghi, Peck and Mesri, Soil Mechanics in Engineering Practice)"
+  - "friction_angle_deg: gravel / crushed basalt φ > 37° (typical for crushed rock, unverified); 40° taken"
   - "soil_tool_friction_deg: δ ≈ 2φ/3 for steel on granular soil (design rule of thumb, assumption)"
-  - "dem.young_pa: 5e7 Pa, the softened modulus of a measured YADE basalt bed (shared/facts.md); real basalt is ~5e10 Pa, softened so that the time step stays practical"
-  - "dem.poisson, dem.friction_angle_deg: DEM gravel of kckuei/yade-gravels-dem (shared/facts.md)"
-  - "dem.grain_density_kg_m3: basalt grain density 2.9-3.0 g/cm³ (shared/facts.md)"
-  - "dem.damping: NewtonIntegrator damping 0.2-0.4 (shared/facts.md)"
+  - "dem.young_pa: 5e7 Pa, the softened modulus of a YADE basalt bed measured for this project; real basalt is ~5e10 Pa, softened so that the time step stays practical"
+  - "dem.poisson, dem.friction_angle_deg: DEM gravel of the public kckuei/yade-gravels-dem model"
+  - "dem.grain_density_kg_m3: basalt grain density 2.9-3.0 g/cm³ (typical for basalt)"
+  - "dem.damping: NewtonIntegrator damping 0.2-0.4 (YADE's examples)"

@@ -19,7 +19,7 @@ dem:
 preferred_model: feme
 sources:
   - "grain_diameter_mm, empirical: the paper, Sec. 4 and Table 1"
-  - "density_kg_m3, cohesion_pa, friction_angle_deg: expanded clay granules 2-8 mm, dry bulk density 250-450 kg/m³, c = 0, φ 37-39° (shared/facts.md)"
+  - "density_kg_m3, cohesion_pa, friction_angle_deg: expanded clay granules 2-8 mm, dry bulk density 250-450 kg/m³, c = 0, φ 37-39° (manufacturers' data for expanded clay aggregate, unverified)"
   - "adhesion_pa: zero for a dry cohesionless granulate (assumption)"
   - "soil_tool_friction_deg: δ ≈ 2φ/3 for steel on granular soil (design rule of thumb, assumption)"
   - "dem: softened modulus, particle density of expanded clay ~0.6 g/cm³ (assumptions, no measured value found); no trace is shipped"

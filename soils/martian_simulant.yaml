@@ -19,7 +19,7 @@ dem:
 preferred_model: feme
 sources:
   - "grain_diameter_mm (< 2 mm), empirical, gravity (laboratory on Earth): the paper, Sec. 4 and Table 1"
-  - "density_kg_m3: Martian soil bulk densities 1.1-1.5 g/cm³ (Moore et al. 1999, shared/facts.md); mid value"
+  - "density_kg_m3: Martian soil bulk densities 1.1-1.5 g/cm³ (Moore et al. 1999); mid value"
   - "cohesion_pa: Viking drift c ≈ 10-100 Pa (Moore et al. 1999); the paper calls the simulant cohesive, so the top of the range (assumption)"
   - "adhesion_pa: c_a = c/2 (assumption, no measured value found)"
   - "friction_angle_deg: Pathfinder cloddy soil φ 34-39° (Moore et al. 1999)"

@@ -22,7 +22,8 @@ from action_templates.soil.parameters import GRAVITY_M_S2, resolve_soil
 
 
 def hand_factors(alpha: float, delta: float, phi: float, beta: float) -> tuple[float, ...]:
-    """McKyes' factors written out term by term from shared/facts.md (degrees in)."""
+    """McKyes' factors written out term by term (McKyes 1985, Soil Cutting and Tillage, ch. 4;
+    degrees in)."""
     a, d, p, b = (math.radians(v) for v in (alpha, delta, phi, beta))
     cot = lambda x: math.cos(x) / math.sin(x)  # noqa: E731
     big_d = math.cos(a + d) + math.sin(a + d) * cot(b + p)

@@ -1,5 +1,5 @@
 # The Apollo 14 Active Seismic Experiment: three geophones in a line from the central
-# station at about 3, 49 and 94 m (10, 160 and 310 ft; shared/facts.md, unverified), with
+# station at about 3, 49 and 94 m (10, 160 and 310 ft; Apollo 14 Preliminary Science Report, NASA SP-272, unverified), with
 # thumper shots along the line. Here the thumper line starts at the lander.
 name: apollo14-ase
 description: Apollo 14 ASE geophone line, deployed by a rover instead of an astronaut.

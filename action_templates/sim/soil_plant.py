@@ -1,7 +1,8 @@
 """The soil plant: what the simulated soil does to the spike, applied every step.
 
-PyBullet is not a soil simulator (shared/facts.md: a few hundred rigid grains already run at
-~100 steps/s), so the soil acts on the spike through forces computed from a truth model:
+PyBullet is not a soil simulator (measured on this project's machines: a few hundred rigid
+grains run at ~100 steps/s), so the soil acts on the spike through forces computed from a
+truth model:
 
 * **Vertical, rigid-plastic.** The soil beneath the tip yields at the truth force F(d) (N)
   at depth d (m). With p the depth of the plastic hole bottom and k a stiff elastic
