@@ -161,12 +161,9 @@ def deploy_network(
     return run
 
 
-def _station_of(run: NetworkRun, step: PlannedStep) -> StationOutcome | None:
+def _station_of(by_name: dict[str, StationOutcome], step: PlannedStep) -> StationOutcome | None:
     """Return the station a step works for: the one whose site or geophone it names last
     (a drive from one site to another works for the one it goes to)."""
-    by_name = {}
-    for station in run.stations.values():
-        by_name[station.geophone] = by_name[site_object(station.name)] = station
     for _, name in reversed(step.action.binding):
         if name in by_name:
             return by_name[name]
@@ -176,6 +173,9 @@ def _station_of(run: NetworkRun, step: PlannedStep) -> StationOutcome | None:
 def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: NetworkRun) -> None:
     executor.announce(plan.steps, plan)
     goals = plan.station_goals
+    by_name: dict[str, StationOutcome] = {}  # a station's geophone and site -> the station
+    for outcome in run.stations.values():
+        by_name[outcome.geophone] = by_name[site_object(outcome.name)] = outcome
     state = plan.initial
     queue = list(plan.steps)
     index = 0
@@ -184,7 +184,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
     given_up: set[str] = set()
     while queue:
         step = queue.pop(0)
-        station = _station_of(run, step)
+        station = _station_of(by_name, step)
         if station is not None and station.name in given_up:
             continue
         if not step.action.applicable(state):

@@ -23,7 +23,6 @@ Lengths in m, angles in rad, forces in N, times in s.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
 
@@ -197,12 +196,9 @@ class Robot:
     def robot_state(self) -> RobotState:
         """Return the controller's view of the arm at the tool point, in the believed world,
         with the wrist sensor's tared vertical force."""
-        state = self.scene.arm.robot_state(self.tool_point())
-        if self.held is not None:
-            state = dataclasses.replace(state, tool_force_z=self.sensed_force_z())
-        if not self.odometry_error.any():
-            return state
-        return dataclasses.replace(state, position=self.to_belief(state.position))
+        force = 0.0 if self.held is None else self.sensed_force_z()
+        offset = self.odometry_error if self.odometry_error.any() else None
+        return self.scene.arm.robot_state(self.tool_point(), offset, force)
 
     def follow(
         self,

@@ -152,10 +152,21 @@ class Arm:
         self.payload_mass_kg = float(mass_kg)
         self.payload_com_link_m = np.asarray(com_link_m, dtype=float)
 
-    def robot_state(self, tool_point_link: Vector) -> RobotState:
-        """Return the controller's view of the arm for a tool point in link 7's frame."""
+    def robot_state(
+        self,
+        tool_point_link: Vector,
+        offset: Vector | None = None,
+        tool_force_z: float = 0.0,
+    ) -> RobotState:
+        """Return the controller's view of the arm for a tool point in link 7's frame.
+
+        ``offset`` (m) is subtracted from the tool position (the odometry error, so that the
+        state is in the believed world); ``tool_force_z`` is the wrist sensor's reading (N).
+        """
         q, dq = self.joint_state()
         position, orientation = self.point_pose(tool_point_link)
+        if offset is not None:
+            position = position - offset
         return RobotState(
             q=q,
             dq=dq,
@@ -164,6 +175,7 @@ class Arm:
             jacobian=self.jacobian(q, tool_point_link),
             mass_matrix=self.mass_matrix(q),
             bias_torque=self.bias_torque(q, dq),
+            tool_force_z=tool_force_z,
         )
 
     def apply_torque(self, torque: Vector) -> None:
