@@ -156,7 +156,8 @@ def plot_soil_forces(panels: Sequence[TracePanel], path: str | Path) -> Path:
 
 def plot_stiffness_sweep(rows: Sequence[dict], path: str | Path) -> Path:
     """Save the signed steady-state error against the impedance stiffness K_z: a panel per
-    soil (columns) and target (rows), a line per controller (the stiff one a flat line)."""
+    soil (columns) and target (rows), a line per controller (the stiff one a flat line);
+    over several plants the median, with the 10–90 % range shaded."""
     plt = _pyplot()
     soils = sorted({r["soil"] for r in rows})
     targets = sorted({r["target_mm"] for r in rows})
@@ -170,15 +171,21 @@ def plot_stiffness_sweep(rows: Sequence[dict], path: str | Path) -> Path:
             mine = [r for r in rows if (r["soil"], r["target_mm"]) == (soil, target)]
             for name in sorted({r["controller"] for r in mine}):
                 color, style = CONTROLLER_STYLES.get(name, ("0.3", "-"))
-                points = sorted(
-                    (float(r["stiffness_n_m"] or "nan"), r["signed_error_mm"])
-                    for r in mine
-                    if r["controller"] == name
-                )
+                by_k: dict[float, list[float]] = {}
+                for r in mine:
+                    if r["controller"] == name:
+                        k = float(r["stiffness_n_m"] or "nan")
+                        by_k.setdefault(k, []).append(float(r["signed_error_mm"]))
+                ks = sorted(by_k)
+                median = [float(np.median(by_k[k])) for k in ks]
                 if name == "state_space":
-                    ax.axhline(points[0][1], color=color, ls=style, lw=1.2, label=name)
+                    ax.axhline(median[0], color=color, ls=style, lw=1.2, label=name)
                     continue
-                ax.plot(*zip(*points, strict=True), style, marker="o", color=color, label=name)
+                ax.plot(ks, median, style, marker="o", color=color, label=name)
+                if max(len(v) for v in by_k.values()) > 1:  # several plants: 10–90 % band
+                    low = [float(np.percentile(by_k[k], 10)) for k in ks]
+                    high = [float(np.percentile(by_k[k], 90)) for k in ks]
+                    ax.fill_between(ks, low, high, color=color, alpha=0.15)
             ax.axhline(0.0, color="k", lw=0.6)
             ax.set_xscale("log")
             ax.minorticks_off()
@@ -189,6 +196,42 @@ def plot_stiffness_sweep(rows: Sequence[dict], path: str | Path) -> Path:
                 ax.set_xlabel("$K_z$ [N/m]")
         axes[row][0].set_ylabel("signed error at rest [mm]\n(+: too deep)")
     axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, plt, path)
+
+
+def plot_packings(rows: Sequence[dict], path: str | Path) -> Path:
+    """Save the signed steady-state error of every plant (a dot each) per controller, a
+    panel per soil (columns) and target (rows), the median as a bar and the paper's ±3 mm
+    shaded."""
+    plt = _pyplot()
+    soils = sorted({r["soil"] for r in rows})
+    targets = sorted({r["target_mm"] for r in rows})
+    controllers = list(dict.fromkeys(r["controller"] for r in rows))
+    fig, axes = plt.subplots(
+        len(targets), len(soils), figsize=(3.8 * len(soils), 3.2 * len(targets)), squeeze=False
+    )
+    for row, target in enumerate(targets):
+        for col, soil in enumerate(soils):
+            ax = axes[row][col]
+            ax.axhspan(-3.0, 3.0, color="0.9")
+            for x, name in enumerate(controllers):
+                errors = [
+                    float(r["signed_error_mm"])
+                    for r in rows
+                    if (r["soil"], r["target_mm"], r["controller"]) == (soil, target, name)
+                ]
+                if not errors:
+                    continue
+                color, _ = CONTROLLER_STYLES.get(name, ("0.3", "-"))
+                spread = np.linspace(-0.15, 0.15, len(errors)) if len(errors) > 1 else [0.0]
+                ax.plot(x + np.asarray(spread), errors, "o", color=color, ms=4, alpha=0.8)
+                ax.hlines(np.median(errors), x - 0.3, x + 0.3, color=color, lw=2)
+            ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_xticks(range(len(controllers)), controllers, rotation=30, fontsize=7)
+            ax.set_title(f"{soil}, target {target:g} mm", fontsize=9)
+            ax.grid(True, axis="y", alpha=0.3)
+        axes[row][0].set_ylabel("signed error at rest [mm]\n(+: too deep)")
     fig.tight_layout()
     return _save(fig, plt, path)
 

@@ -17,6 +17,7 @@ dem:
   grain_density_kg_m3: 2900
   damping: 0.4
   profile: profiles/basalt_rocks_dem.csv
+  ensemble: profiles/basalt_rocks_ensemble
 preferred_model: dem
 sources:
   - "grain_diameter_mm, empirical: the paper, Sec. 4 and Table 1"
@@ -28,3 +29,4 @@ sources:
   - "dem.poisson, dem.friction_angle_deg: DEM gravel of the public kckuei/yade-gravels-dem model"
   - "dem.grain_density_kg_m3: basalt grain density 2.9-3.0 g/cm³ (typical for basalt)"
   - "dem.damping: NewtonIntegrator damping 0.2-0.4 (YADE's examples)"
+  - "dem.ensemble: eight YADE packings (seeds 1-8) of this file's grains, 60° conical tip, depth from first contact, made for this project (docs/soil.md)"

@@ -52,7 +52,7 @@ def test_the_experiment_can_be_recorded(suite_run: Path):
     assert "/insertion/force/basalt_rocks/state_space/70mm/soil_force_n" in series
 
 
-@pytest.mark.parametrize("soil", ["basalt_rocks", "clay_particles", "martian_simulant"])
+@pytest.mark.parametrize("soil", ["clay_particles", "martian_simulant"])
 def test_paper_figures_hold_where_the_physics_gives_them(suite_run: Path, soil: str):
     m = {(s, c): v for (s, c, target), v in _metrics(suite_run).items() if target == 90.0}
     ff, plain, stiff = m[(soil, "impedance_ff")], m[(soil, "impedance")], m[(soil, "state_space")]
@@ -60,13 +60,40 @@ def test_paper_figures_hold_where_the_physics_gives_them(suite_run: Path, soil: 
     assert stiff["steady_state_error_mm"] < 1.0
     assert plain["steady_state_error_mm"] > ff["steady_state_error_mm"]
     assert ff["depth_reached_mm"] > 88.0
-    if soil != "basalt_rocks":
-        assert plain["steady_state_error_mm"] >= 3 * ff["steady_state_error_mm"]
-        # Fine soils: the adaptive feed-forward carries the soil, its texture included; the
-        # spring carries what no smooth model can follow (clay's texture, under ff).
-        adaptive = m[(soil, "impedance_aff")]
-        assert adaptive["mean_spring_force_n"] < 0.25 * adaptive["mean_force_n"]
-        assert adaptive["mean_spring_force_n"] <= ff["mean_spring_force_n"]
+    assert plain["steady_state_error_mm"] >= 3 * ff["steady_state_error_mm"]
+    # The adaptive feed-forward carries the soil, its texture included; the spring carries
+    # what no smooth model can follow (clay's texture, under ff).
+    adaptive = m[(soil, "impedance_aff")]
+    assert adaptive["mean_spring_force_n"] < 0.25 * adaptive["mean_force_n"]
+    assert adaptive["mean_spring_force_n"] <= ff["mean_spring_force_n"]
+
+
+def test_across_the_basalt_packings_the_stiff_arm_breaks_rocks_the_compliant_ones_yield():
+    """All eight YADE packings of basalt, with their rocks, at the paper's 90 mm: the stiff
+    arm ends on target everywhere and pushes more rocks loose; plain impedance stops short,
+    at the median at least 3 × the adaptive feed-forward's error, which stays within the
+    paper's 3 mm in at least 7 of the 8 packings (a rock met head on can stop it: it learns
+    only while the spike advances)."""
+    from action_templates.experiment.suite import run_suite, summary_rows
+
+    settings = SuiteSettings(
+        controllers=("state_space", "impedance", "impedance_aff"),
+        targets_m=(0.09,),
+        plants=8,
+        seed=3,
+    )
+    runs = run_suite([resolve_soil("basalt_rocks")], settings)
+    assert len({run.truth.description.split()[2] for run in runs}) == 8  # every packing once
+    summary = {row["controller"]: row for row in summary_rows(runs)}
+    stiff, plain, adaptive = (summary[c] for c in settings.controllers)
+    assert stiff["max_error_mm"] < 1.0
+    assert plain["median_error_mm"] >= 3 * adaptive["median_error_mm"]
+    assert adaptive["within_3mm"] >= 7 / 8
+    broken = {
+        c: sum(r.result.metrics.rocks_given_way for r in runs if r.result.controller == c)
+        for c in ("state_space", "impedance")
+    }
+    assert broken["state_space"] > broken["impedance"]
 
 
 @pytest.mark.parametrize("soil", ["clay_particles", "martian_simulant"])

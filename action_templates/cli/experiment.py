@@ -13,13 +13,21 @@ from ..experiment.identify import identify
 from ..experiment.suite import (
     DEFAULT_TARGETS_M,
     SuiteSettings,
+    format_summary,
     format_table,
     metric_rows,
     run_suite,
     soil_truth,
     write_outputs,
+    write_summary,
 )
-from ..plots import TracePanel, plot_depth_tracking, plot_soil_forces, plot_stiffness_sweep
+from ..plots import (
+    TracePanel,
+    plot_depth_tracking,
+    plot_packings,
+    plot_soil_forces,
+    plot_stiffness_sweep,
+)
 from ..progress import ProgressBar
 from ..recording.rerun_recorder import RerunRecorder
 from ..soil.feme import SPIKE_LENGTH_M
@@ -89,6 +97,15 @@ def register(commands: argparse._SubParsersAction) -> None:
         "DIR/stiffness.png (1000)",
     )
     experiment.add_argument(
+        "--packings",
+        type=int,
+        default=1,
+        metavar="N",
+        help="plants per soil: N packings of a DEM ensemble in turn (8: basalt's each once), "
+        "N grain textures of a fine soil; writes DIR/summary.csv (median, 90th percentile) "
+        "and DIR/packings.png (1)",
+    )
+    experiment.add_argument(
         "--record",
         type=Path,
         metavar="FILE.rrd",
@@ -138,6 +155,8 @@ def run_experiment(args: argparse.Namespace) -> int:
         raise InputError(
             "--depth-mm", None, "depth_mm", f"targets must lie in (0, 90] mm, got {args.depth_mm}"
         )
+    if args.packings < 1:
+        raise InputError("--packings", None, "packings", f"must be at least 1, got {args.packings}")
     soils = [resolve_soil(name) for name in args.soils]
     settings = SuiteSettings(
         controllers=tuple(args.controllers),
@@ -147,6 +166,7 @@ def run_experiment(args: argparse.Namespace) -> int:
         seed=args.seed,
         targets_m=tuple(d / 1000.0 for d in args.depth_mm),
         stiffnesses_n_m=tuple(args.stiffness_n_m),
+        plants=args.packings,
     )
     runs = run_suite(soils, settings, ProgressBar("experiment"))
     paths = write_outputs(runs, args.out)
@@ -157,7 +177,10 @@ def run_experiment(args: argparse.Namespace) -> int:
         mine = [
             run
             for run in runs
-            if run.soil == soil.name and run.target_m == full and run.stiffness_n_m in (None, shown)
+            if run.soil == soil.name
+            and run.plant == 0
+            and run.target_m == full
+            and run.stiffness_n_m in (None, shown)
         ]
         first = mine[0].result.trace
         forced = [r for r in mine if r.result.controller in ("state_space", *FEED_FORWARD)]
@@ -184,11 +207,18 @@ def run_experiment(args: argparse.Namespace) -> int:
     if len(settings.stiffnesses_n_m) > 1:
         plot_stiffness_sweep(metric_rows(runs), args.out / "stiffness.png")
         print(f"wrote {args.out / 'stiffness.png'}")
-    for soil in soils:
-        run = next(r for r in runs if r.soil == soil.name)
-        print(f"{soil.name}: plant {run.truth.description}; feed-forward {run.feed_forward}")
+    for run in runs:
+        if (run.result.controller, run.target_m) == (runs[0].result.controller, runs[0].target_m):
+            print(f"{run.soil} plant {run.plant}: {run.truth.description}")
+    feed_forwards = {run.soil: run.feed_forward for run in runs}
+    print("; ".join(f"{soil}: feed-forward {text}" for soil, text in feed_forwards.items()))
     print(format_table(runs))
     print(f"wrote {paths[0]}, {len(paths) - 1} traces, fig6.png, fig7.png in {args.out}")
+    if settings.plants > 1:
+        summary = write_summary(runs, args.out / "summary.csv")
+        plot_packings(metric_rows(runs), args.out / "packings.png")
+        print(format_summary(runs))
+        print(f"wrote {summary} and {args.out / 'packings.png'}")
     if args.record:
         with RerunRecorder(args.record, "experiment") as recorder:
             for run in runs:

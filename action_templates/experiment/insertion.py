@@ -81,6 +81,9 @@ class InsertionTrace:
     feed_forward_n: Vector
     housing_force_n: Vector
     lateral_m: Vector  # the tip's horizontal distance from its line, by the kinematics, m
+    rock_force_n: Vector  # the rocks' part of ``soil_force_n``, N
+    rock_lateral_n: Vector  # the size of the rocks' horizontal push on the spike, N
+    rocks_holding: Vector  # how many of the truth's rocks have not given way yet
 
     def columns(self) -> dict[str, Vector]:
         """Return the signals by column name, for CSV."""
@@ -97,7 +100,9 @@ class InsertionMetrics:
     ``mean_force_n``) leave the housing's contact out (``peak_housing_force_n``);
     ``mean_spring_force_n`` is what the impedance spring carried, |f_e,3 − f_d,3|, with
     everything the soil pushed back; ``max_lateral_mm`` how far the tip strayed sideways from
-    its line (a compliant arm yielding to a rock).
+    its line (a compliant arm yielding to a rock); ``rocks_given_way`` how many rocks the
+    spike pushed loose rather than round, and ``peak_rock_lateral_n`` the largest sideways
+    push a rock gave it.
     """
 
     steady_state_error_mm: float
@@ -109,6 +114,8 @@ class InsertionMetrics:
     mean_spring_force_n: float
     peak_housing_force_n: float
     max_lateral_mm: float
+    rocks_given_way: int
+    peak_rock_lateral_n: float
 
 
 @dataclass(frozen=True)
@@ -145,6 +152,8 @@ def metrics_of(trace: InsertionTrace, settings: InsertionSettings) -> InsertionM
         mean_spring_force_n=float(spring.mean()) if spring.size else 0.0,
         peak_housing_force_n=float(trace.housing_force_n.max(initial=0.0)),
         max_lateral_mm=1000.0 * float(trace.lateral_m.max(initial=0.0)),
+        rocks_given_way=int(trace.rocks_holding[0] - trace.rocks_holding[-1]),
+        peak_rock_lateral_n=float(trace.rock_lateral_n.max(initial=0.0)),
     )
 
 
@@ -185,7 +194,7 @@ def run_insertion(
         move = settings.move
         duration = settings.settle_s + move.duration_s + settings.hold_s
         steps = round(duration / robot.scene.timestep_s)
-        rows = np.zeros((steps, 9))
+        rows = np.zeros((steps, 12))
         down = np.array([0.0, 0.0, -1.0])
 
         def target_at(t: float) -> CartesianTarget:
@@ -199,11 +208,14 @@ def run_insertion(
                 surface_z - target.position[2],
                 surface_z - state.position[2],
                 plant.state.depth_m,
-                plant.state.vertical_force_n,
+                plant.state.vertical_force_n + plant.state.rock_force_n,
                 state.tool_force_z,  # what the sensor read, noise and all
                 output.feed_forward_z,
                 plant.state.housing_force_n,
                 float(np.hypot(*(state.position[:2] - start[:2]))),
+                plant.state.rock_force_n,
+                plant.state.rock_lateral_n,
+                sum(plant.state.rocks_holding),
             )
             if on_step is not None and i % 100 == 0:
                 on_step(i / steps)

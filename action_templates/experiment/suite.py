@@ -30,6 +30,7 @@ from .insertion import CONTROLLERS, InsertionResult, InsertionSettings, run_inse
 
 METRIC_COLUMNS = (
     "soil",
+    "plant",
     "controller",
     "target_mm",
     "stiffness_n_m",
@@ -42,6 +43,8 @@ METRIC_COLUMNS = (
     "mean_spring_force_n",
     "peak_housing_force_n",
     "max_lateral_mm",
+    "rocks_given_way",
+    "peak_rock_lateral_n",
 )
 #: The suite's insertion targets, m: short of full depth, where an over-pushing feed-forward
 #: shows, and the paper's full 90 mm, where the housing stops it.
@@ -62,6 +65,13 @@ class SuiteSettings:
     #: Vertical stiffnesses K_z of the impedance controllers, N/m (a sweep when several;
     #: the stiff controller has none and runs once).
     stiffnesses_n_m: tuple[float, ...] = (1000.0,)
+    #: Plants per soil: the packings of a soil's DEM ensemble in turn (each once when this
+    #: is the ensemble's size), a fine soil's grain textures, each with its own mismatch.
+    plants: int = 1
+
+    def __post_init__(self) -> None:
+        if self.plants < 1:
+            raise ValueError("plants must be at least 1")
 
 
 @dataclass(frozen=True)
@@ -74,12 +84,20 @@ class SuiteRun:
     result: InsertionResult
     target_m: float
     stiffness_n_m: float | None = None  # K_z of an impedance controller, N/m
+    plant: int = 0  # which of the soil's plants (SuiteSettings.plants)
 
 
-def soil_truth(soil: Soil, settings: SuiteSettings) -> PlantTruth:
-    """Return the plant for ``soil``: the same for every controller of one seed."""
-    rng = np.random.default_rng([settings.seed, zlib.crc32(soil.name.encode())])
-    return plant_truth(soil, settings.truth, Mismatch.draw(settings.mismatch, rng))
+def soil_truth(soil: Soil, settings: SuiteSettings, plant: int = 0) -> PlantTruth:
+    """Return plant number ``plant`` for ``soil``: the same for every controller of one
+    seed. Plants 0, 1, … take consecutive grain seeds, so they step through a DEM
+    ensemble's packings one by one, and draw their own mismatch."""
+    key = [settings.seed, zlib.crc32(soil.name.encode())]
+    first = Mismatch.draw(settings.mismatch, np.random.default_rng(key))
+    if plant == 0:
+        return plant_truth(soil, settings.truth, first)
+    own = Mismatch.draw(settings.mismatch, np.random.default_rng([*key, plant]))
+    grain_seed = (first.grain_seed or 0) + plant
+    return plant_truth(soil, settings.truth, replace(own, grain_seed=grain_seed))
 
 
 def feed_forward_law(
@@ -111,13 +129,16 @@ def run_suite(
         for c in settings.controllers
         for k in (settings.stiffnesses_n_m[:1] if c == "state_space" else settings.stiffnesses_n_m)
     ]
-    total = len(soils) * len(cases)
-    for i, soil in enumerate(soils):
-        truth = soil_truth(soil, settings)
+    plants = [(soil, plant) for soil in soils for plant in range(settings.plants)]
+    total = len(plants) * len(cases)
+    for i, (soil, plant) in enumerate(plants):
+        truth = soil_truth(soil, settings, plant)
         law, law_text = feed_forward_law(soil, truth, settings)
         for j, (target, controller, stiffness) in enumerate(cases):
             done = i * len(cases) + j
             label = f"{soil.name}/{controller}/{1000 * target:.0f} mm"
+            if settings.plants > 1:
+                label += f"/plant {plant}"
             gains = None
             if stiffness is not None:
                 gains = ImpedanceGains(translational_n_m=(1000.0, 1000.0, stiffness))
@@ -134,7 +155,7 @@ def run_suite(
                 on_step=report,
                 gains=gains,
             )
-            runs.append(SuiteRun(soil.name, truth, law_text, result, target, stiffness))
+            runs.append(SuiteRun(soil.name, truth, law_text, result, target, stiffness, plant))
     if progress is not None:
         progress("done", 1.0)
     return runs
@@ -145,6 +166,7 @@ def metric_rows(runs: Sequence[SuiteRun]) -> list[dict[str, object]]:
     return [
         {
             "soil": run.soil,
+            "plant": run.plant,
             "controller": run.result.controller,
             "target_mm": round(1000 * run.target_m, 1),
             "stiffness_n_m": "" if run.stiffness_n_m is None else run.stiffness_n_m,
@@ -168,7 +190,8 @@ def write_outputs(runs: Sequence[SuiteRun], out: Path) -> list[Path]:
     for run in runs:
         target = f"{1000 * run.target_m:.0f}mm"
         stiffness = "" if run.stiffness_n_m is None else f"_K{run.stiffness_n_m:g}"
-        name = f"{run.soil}_{run.result.controller}_{target}{stiffness}.csv"
+        plant = f"_p{run.plant}" if plant_count(runs) > 1 else ""
+        name = f"{run.soil}{plant}_{run.result.controller}_{target}{stiffness}.csv"
         path = out / "traces" / name
         columns = run.result.trace.columns()
         with path.open("w", newline="", encoding="utf-8") as f:
@@ -188,6 +211,7 @@ def format_table(runs: Sequence[SuiteRun]) -> str:
     """Return the metrics as an aligned text table."""
     headers = (
         "soil",
+        "plant",
         "controller",
         "target mm",
         "K_z N/m",
@@ -200,11 +224,89 @@ def format_table(runs: Sequence[SuiteRun]) -> str:
         "spring N",
         "housing N",
         "lateral mm",
+        "rocks off",
+        "rock side N",
     )
-    lines = ["".join(f"{h:<18}" if k < 2 else f"{h:>11}" for k, h in enumerate(headers))]
+    widths = (18, 6, 15)
+    lines = ["".join(f"{h:<{widths[k]}}" if k < 3 else f"{h:>11}" for k, h in enumerate(headers))]
     for row in metric_rows(runs):
         values = list(row.values())
+        text = "".join(f"{values[k]!s:<{widths[k]}}" for k in range(3))
+        text += "".join(f"{v:11.3f}" if isinstance(v, float) else f"{v!s:>11}" for v in values[3:])
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def plant_count(runs: Sequence[SuiteRun]) -> int:
+    """Return how many plants per soil the runs cover."""
+    return len({run.plant for run in runs})
+
+
+#: The columns of ``summary.csv``: one row per soil, controller, target and stiffness,
+#: over the plants.
+SUMMARY_COLUMNS = (
+    "soil",
+    "controller",
+    "target_mm",
+    "stiffness_n_m",
+    "plants",
+    "median_error_mm",
+    "p90_error_mm",
+    "max_error_mm",
+    "median_signed_mm",
+    "within_3mm",
+    "median_lateral_mm",
+    "median_rocks_given_way",
+)
+
+
+def summary_rows(runs: Sequence[SuiteRun]) -> list[dict[str, object]]:
+    """Return the distribution of the figures over the plants: |error| median, 90th
+    percentile and worst, the median signed error, the share within the paper's 3 mm."""
+    groups: dict[tuple, list[dict[str, object]]] = {}
+    for row in metric_rows(runs):
+        key = (row["soil"], row["controller"], row["target_mm"], row["stiffness_n_m"])
+        groups.setdefault(key, []).append(row)
+    summary = []
+    for (soil, controller, target, stiffness), rows in groups.items():
+        error = np.array([float(r["steady_state_error_mm"]) for r in rows])
+        summary.append(
+            {
+                "soil": soil,
+                "controller": controller,
+                "target_mm": target,
+                "stiffness_n_m": stiffness,
+                "plants": len(rows),
+                "median_error_mm": float(np.median(error)),
+                "p90_error_mm": float(np.percentile(error, 90)),
+                "max_error_mm": float(error.max()),
+                "median_signed_mm": float(np.median([r["signed_error_mm"] for r in rows])),
+                "within_3mm": float(np.mean(error <= 3.0)),
+                "median_lateral_mm": float(np.median([r["max_lateral_mm"] for r in rows])),
+                "median_rocks_given_way": float(np.median([r["rocks_given_way"] for r in rows])),
+            }
+        )
+    return summary
+
+
+def write_summary(runs: Sequence[SuiteRun], path: Path) -> Path:
+    """Write ``summary.csv`` (:data:`SUMMARY_COLUMNS`)."""
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, SUMMARY_COLUMNS)
+        writer.writeheader()
+        for row in summary_rows(runs):
+            writer.writerow({k: f"{v:.4f}" if isinstance(v, float) else v for k, v in row.items()})
+    return path
+
+
+def format_summary(runs: Sequence[SuiteRun]) -> str:
+    """Return the distribution over plants as an aligned text table."""
+    headers = ("soil", "controller", "target mm", "K_z N/m", "plants", "median |err|")
+    headers += ("p90 |err|", "worst", "median err", "≤ 3 mm", "lateral mm", "rocks off")
+    lines = ["".join(f"{h:<18}" if k < 2 else f"{h:>13}" for k, h in enumerate(headers))]
+    for row in summary_rows(runs):
+        values = list(row.values())
         text = f"{values[0]:<18}{values[1]:<18}"
-        text += "".join(f"{v:11.3f}" if isinstance(v, float) else f"{v!s:>11}" for v in values[2:])
+        text += "".join(f"{v:13.3f}" if isinstance(v, float) else f"{v!s:>13}" for v in values[2:])
         lines.append(text)
     return "\n".join(lines)

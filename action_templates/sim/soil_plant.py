@@ -27,6 +27,13 @@ truth model:
   sideways — an arm that yielded, a controller that pushed — is left in the gaps, so how a
   released geophone stands depends on how it went in. Viscous damping (ratio ζ of each mode)
   keeps it stable.
+* **Rocks** (:mod:`~action_templates.soil.rocks`): a coarse soil's truth carries rigid
+  spheres fixed in the soil relative to where the spike entered. Each pushes on the spike's
+  surface (a cylinder with the DEM's conical tip) along the contact normal with a
+  spring-dashpot, k δ + c δ̇, never pulling, applied where they touch — so a rock met
+  off-axis pushes the spike sideways as well as up — until that force reaches its give-way
+  force, when the rock slips away for good. The lateral soil and the arm decide whether the
+  spike is pushed round the rock or breaks it loose.
 * **The housing.** A spike pushed (or sinking under the geophone's weight) past its own
   length brings the housing onto the surface, a stiff elastic contact.
 
@@ -45,6 +52,7 @@ from numpy.typing import NDArray
 
 from ..control.geometry import cross
 from ..soil.plant_truth import PlantTruth
+from ..soil.rocks import spike_distance
 from .geophone import Geophone
 
 Vector = NDArray[np.float64]
@@ -76,6 +84,10 @@ class PlantState:
     housing_force_n: float = 0.0  # the surface's upward force on the housing, N
     lateral_force_n: float = 0.0  # the size of the soil's horizontal force on the spike, N
     depth_m: float = 0.0
+    #: Which of the truth's rocks still hold (False: slipped away), and what they push with.
+    rocks_holding: list[bool] = field(default_factory=list)
+    rock_force_n: float = 0.0  # the rocks' upward force on the spike, N
+    rock_lateral_n: float = 0.0  # the size of the rocks' horizontal force on the spike, N
 
 
 class SoilPlant:
@@ -92,8 +104,16 @@ class SoilPlant:
         self.truth = truth
         self.surface_z = surface_z
         self.config = config or PlantConfig()
-        self.state = PlantState()
+        self.state = PlantState(rocks_holding=[True] * len(truth.rocks))
         m = geophone.mass_kg
+        rocks = truth.rocks
+        self._rock_offsets = np.array([r.centre_m for r in rocks]).reshape(-1, 3)
+        self._rock_radii = np.array([r.radius_m for r in rocks])
+        self._rock_give_way = np.array([r.give_way_n for r in rocks])
+        self._rock_stiffness = np.array([r.stiffness_n_m for r in rocks])
+        self._rock_damping = (
+            2 * self.config.damping_ratio * np.sqrt(self._rock_stiffness * geophone.mass_kg)
+        )
         # Damping of each mode from the geophone's own mass and inertia: the plant's forces
         # are explicit, so the coefficients must stay well inside c·dt / inertia < 2.
         self._vertical_damping = (
@@ -142,6 +162,8 @@ class SoilPlant:
         if depth > spike:
             housing = max(0.0, k * (depth - spike) + self._vertical_damping * sinking)
         state.vertical_force_n, state.housing_force_n = spike_force, housing
+        if self._rock_radii.size:
+            self._push_rocks(tip, axis, position, linear, angular)
         pybullet.applyExternalForce(
             body,
             -1,
@@ -205,3 +227,50 @@ class SoilPlant:
         pybullet.applyExternalTorque(
             body, -1, torque.tolist(), pybullet.WORLD_FRAME, physicsClientId=client
         )
+
+    def _push_rocks(
+        self, tip: Vector, axis: Vector, position: Vector, linear: Vector, angular: Vector
+    ) -> None:
+        """Apply the rocks the spike touches (module doc); drop those that give way."""
+        state = self.state
+        state.rock_force_n = state.rock_lateral_n = 0.0
+        if state.entry_point is None:
+            return
+        holding = np.array(state.rocks_holding)
+        if not holding.any():
+            return
+        centres = np.empty_like(self._rock_offsets)
+        centres[:, :2] = state.entry_point[:2] + self._rock_offsets[:, :2]
+        centres[:, 2] = self.surface_z - self._rock_offsets[:, 2]
+        relative = centres - tip
+        along = relative @ axis
+        radial = relative - along[:, None] * axis
+        rho = np.linalg.norm(radial, axis=1)
+        outward = np.zeros_like(radial)
+        np.divide(radial, rho[:, None], out=outward, where=rho[:, None] > 1e-12)
+        distance, q_rho, q_h, n_rho, n_h = spike_distance(self.truth.spike_shape, rho, along)
+        overlap = self._rock_radii - distance
+        touching = holding & (overlap > 0.0)
+        if not touching.any():
+            return
+        body, client = self.geophone.body, self.geophone.client
+        for i in np.flatnonzero(touching):
+            normal = n_rho[i] * outward[i] + n_h[i] * axis  # from the spike towards the rock
+            point = tip + q_rho[i] * outward[i] + q_h[i] * axis
+            closing = float(np.dot(linear + cross(angular, point - position), normal))
+            push = self._rock_stiffness[i] * overlap[i] + self._rock_damping[i] * closing
+            push = max(push, 0.0)
+            if push >= self._rock_give_way[i]:
+                state.rocks_holding[i] = False  # the rock slips out of the way
+                continue
+            force = -push * normal
+            state.rock_force_n += float(force[2])
+            state.rock_lateral_n += float(np.hypot(force[0], force[1]))
+            pybullet.applyExternalForce(
+                body,
+                -1,
+                force.tolist(),
+                point.tolist(),
+                pybullet.WORLD_FRAME,
+                physicsClientId=client,
+            )

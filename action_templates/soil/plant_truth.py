@@ -19,13 +19,14 @@ force at the surface alone H_u = 3 (2^(-2/3) − 1/2) K_p γ B L² + 9 (√2 −
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
 from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M, FemeModel
 from .parameters import EmpiricalParameters, Soil
+from .rocks import Rock, SpikeShape, straight_push
 from .tabulated import TabulatedForce
 
 
@@ -69,6 +70,9 @@ class PlantTruth:
     soil: Soil
     description: str
     constants: EmpiricalParameters | None = None  # the true C1, C2 when the law is eq. 6
+    #: A coarse soil's rocks (:mod:`.rocks`), met besides the law, and the spike they see.
+    rocks: tuple[Rock, ...] = ()
+    spike_shape: SpikeShape = field(default_factory=SpikeShape)
 
     @cached_property
     def strength(self) -> Strength:
@@ -76,6 +80,8 @@ class PlantTruth:
         soil = self.soil
         depth = np.linspace(0.0, SPIKE_LENGTH_M, 181)
         truth = np.array([self.law.force(d) for d in depth])
+        if self.rocks:
+            truth += straight_push(self.rocks, self.spike_shape, depth)[0]
         feme = FemeModel(soil).force(depth)
         scale = float(np.trapezoid(truth, depth) / max(np.trapezoid(feme, depth), 1e-12))
         k_p = math.tan(math.radians(45.0 + soil.friction_angle_deg / 2.0)) ** 2

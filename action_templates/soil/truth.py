@@ -17,12 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from .dem import DemProfileModel, DemTrace, ensemble_paths, read_dem_trace
+from .dem import DemTrace, ensemble_paths, read_dem_trace
 from .empirical import EmpiricalModel
 from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M, FemeModel
 from .models import build_model
 from .parameters import EmpiricalParameters, Soil
 from .plant_truth import PlantTruth
+from .rocks import split_trace
 from .tabulated import TabulatedForce
 
 TRUTH_DEPTH_M = 1.2 * SPIKE_LENGTH_M
@@ -89,7 +90,7 @@ def _textured(law: TabulatedForce, soil: Soil, m: Mismatch) -> TabulatedForce:
     )
 
 
-def _empirical(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, EmpiricalParameters]:
+def _empirical(soil: Soil, m: Mismatch) -> PlantTruth:
     if soil.empirical is None:
         raise InputError(soil.path or soil.name, None, "empirical", "no C1, C2 for the plant")
     constants = EmpiricalParameters(
@@ -99,16 +100,16 @@ def _empirical(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, EmpiricalP
     description = f"empirical C1 = {constants.c1_n_m2:.1f} N/m², C2 = {constants.c2_n_m:.2f} N/m"
     if m.grain_seed is not None:
         description += f", grain texture {m.grain_seed}"
-    return _textured(law, soil, m), description, constants
+    return PlantTruth(_textured(law, soil, m), soil, description, constants)
 
 
-def _feme(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
+def _feme(soil: Soil, m: Mismatch) -> PlantTruth:
     weight = TabulatedForce.from_model(
         FemeModel(soil.with_gravity(soil.gravity_m_s2 * m.first)), TRUTH_DEPTH_M, TRUTH_SAMPLES
     )
     law = TabulatedForce("feme", weight.depth_m, weight.force_n * m.second)
     description = f"FEME with weight × {m.first:.3f}, all × {m.second:.3f}"
-    return _textured(law, soil, m), description, None
+    return PlantTruth(_textured(law, soil, m), soil, description)
 
 
 def packing_of(soil: Soil, m: Mismatch) -> tuple[Path, DemTrace]:
@@ -124,22 +125,26 @@ def packing_of(soil: Soil, m: Mismatch) -> tuple[Path, DemTrace]:
     return soil.dem.profile, read_dem_trace(soil.dem.profile)
 
 
-def _dem(soil: Soil, m: Mismatch) -> tuple[TabulatedForce, str, None]:
+def _dem(soil: Soil, m: Mismatch) -> PlantTruth:
+    """One packing's trace, scaled by the first factor, split into its matrix law and its
+    rocks (:mod:`.rocks`), placed by the grain seed."""
     path, trace = packing_of(soil, m)
-    model = DemProfileModel(trace)
-    depth = np.linspace(0.0, TRUTH_DEPTH_M, 4001)
-    force = model.raw_force(depth)
-    last = force[np.isfinite(force)][-1]
-    force = np.where(np.isfinite(force), force, last) * m.first
-    law = TabulatedForce("dem", depth, np.clip(force, 0.0, None))
-    deepest = trace.depth_m.max()
-    description = (
-        f"YADE trace {path.name} × {m.first:.3f} (held at its last value past {deepest:.3f} m)"
+    grain_m = tuple(d / 1000.0 for d in soil.grain_diameter_mm)
+    tip = float(trace.meta.get("tip_angle_deg", 0.0))
+    split = split_trace(
+        trace.depth_m, trace.force_n, grain_m, tip, m.grain_seed or 0, scale=m.first
     )
-    return law, description, None
+    depth = np.append(split.depth_m, TRUTH_DEPTH_M)  # held at its last value past the trace
+    matrix = np.clip(np.append(split.matrix_n, split.matrix_n[-1]), 0.0, None)
+    law = TabulatedForce("dem", depth, matrix)
+    description = (
+        f"YADE trace {path.name} × {m.first:.3f} (held at its last value past "
+        f"{trace.depth_m.max():.3f} m): its matrix and {len(split.rocks)} rocks"
+    )
+    return PlantTruth(law, soil, description, rocks=split.rocks, spike_shape=split.shape)
 
 
-TruthBuilder = Callable[[Soil, Mismatch], tuple[TabulatedForce, str, EmpiricalParameters | None]]
+TruthBuilder = Callable[[Soil, Mismatch], PlantTruth]
 TRUTH_BUILDERS: dict[str, TruthBuilder] = {
     "empirical": _empirical,
     "feme": _feme,
@@ -164,8 +169,7 @@ def plant_truth(soil: Soil, name: str, mismatch: Mismatch) -> PlantTruth:
     except KeyError:
         known = ", ".join(["default", *TRUTH_BUILDERS])
         raise InputError("--truth", None, "truth", f"unknown truth {name!r} ({known})") from None
-    law, description, constants = builder(soil, mismatch)
-    return PlantTruth(law, soil, description, constants)
+    return builder(soil, mismatch)
 
 
 def controller_model_name(soil: Soil) -> str:

@@ -1,0 +1,269 @@
+"""Rocks in a coarse soil: a DEM packing's jams as grains the spike may push or go around.
+
+A YADE trace of a coarse soil (Sec. 3.3) rises and falls with the grains: where one large
+grain blocks the tip the force builds over a few millimetres and drops when the grain slips
+aside — a jam. The trace is the vertical force on a spike driven straight down, so it cannot
+say what a spike free to move sideways meets. This module's model (the project's, calibrated
+on each trace, not the paper's) splits a trace into
+
+* **the matrix**: the trace with each jam cut down to the running median over one mean grain
+  diameter, the resistance of the grains that flow round the tip (the plant's vertical law);
+* **rocks**: one rigid sphere per jam, fixed in the soil until the contact force on it
+  reaches its give-way force F_g, when it slips out of the way for good (the trace's drop).
+
+A rock's radius is drawn uniformly in the soil's grain range, its azimuth uniformly, and its
+centre's distance from the spike's line uniformly over the area from which a straight spike
+first touches it on the tip (the apex or the conical flank, so the contact normal leans at
+most 90° − α from the vertical, α the tip's half angle). It sits where that straight spike
+first touches it at the jam's onset. The contact is a frictionless spring-dashpot along the
+normal (an assumption: soil–steel friction is left out): with ψ the normal's angle from the
+vertical at first touch, the give-way force is ΔF / cos ψ and the stiffness
+(ΔF / ramp) / cos² ψ, ΔF the jam's height over the matrix and ramp its rise in depth, so a
+spike held on its line — a stiff arm — meets the trace's own jam: the same peak at the same
+depth. A spike free laterally is pushed sideways by the normal's horizontal part, slides
+along the rock and may pass it below F_g; what it did sideways stays in the soil's gaps.
+
+Lengths in m, forces in N, stiffness in N/m; depth positive below the surface.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import median_filter
+
+from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M
+
+Vector = NDArray[np.float64]
+
+#: A jam is where the trace stands this much above its running median (N).
+JAM_MIN_N = 2.0
+#: A jam's rise starts where it last stood below this fraction of its height.
+RISE_FROM = 0.2
+#: The grid the trace is resampled on to find jams (m).
+JAM_GRID_M = 0.0005
+#: The stiffest rock contact (N/m): a jam's ramp is taken at least this stiff's worth
+#: long, so an explicit 1 ms step stays stable against the free geophone's own mass
+#: (ω dt = √(k / 0.265 kg) · 1 ms ≈ 0.6).
+ROCK_STIFFNESS_MAX_N_M = 1.0e5
+#: The DEM ensemble's conical tip (included angle, degrees) when a trace does not say.
+DEFAULT_TIP_ANGLE_DEG = 60.0
+
+
+@dataclass(frozen=True)
+class SpikeShape:
+    """The spike as the rocks see it: a cylinder of ``radius_m`` with a conical tip of
+    included angle ``tip_angle_deg`` (0: flat), ``length_m`` long."""
+
+    radius_m: float = SPIKE_DIAMETER_M / 2.0
+    tip_angle_deg: float = DEFAULT_TIP_ANGLE_DEG
+    length_m: float = SPIKE_LENGTH_M
+
+    @property
+    def half_angle_rad(self) -> float:
+        """Return the tip's half angle α (rad); a flat tip is α = 90°."""
+        if self.tip_angle_deg <= 0.0:
+            return math.pi / 2.0
+        return math.radians(self.tip_angle_deg / 2.0)
+
+    @property
+    def shoulder(self) -> tuple[float, float]:
+        """Return where the tip's cone meets the cylinder, (radial, axial) from the apex (m)."""
+        alpha = self.half_angle_rad
+        return self.radius_m, self.radius_m * math.cos(alpha) / math.sin(alpha)
+
+
+@dataclass(frozen=True)
+class Rock:
+    """One rock: its centre (x, y from the hole's entry line, depth below the surface),
+    radius, give-way force (N) and contact stiffness (N/m)."""
+
+    centre_m: tuple[float, float, float]
+    radius_m: float
+    give_way_n: float
+    stiffness_n_m: float
+
+
+@dataclass(frozen=True)
+class Jam:
+    """A jam of a trace: the depth its rise starts and peaks at (m), its height (N)."""
+
+    start_m: float
+    peak_m: float
+    excess_n: float
+
+
+def _closest_on_segment(
+    rho: Vector, h: Vector, start: tuple[float, float], end: tuple[float, float]
+) -> tuple[Vector, Vector]:
+    """Return the closest points of a segment in the (radial, axial) plane to each point."""
+    (r0, h0), (r1, h1) = start, end
+    dr, dh = r1 - r0, h1 - h0
+    length2 = dr * dr + dh * dh
+    t = np.zeros_like(rho) if length2 == 0.0 else ((rho - r0) * dr + (h - h0) * dh) / length2
+    t = np.clip(t, 0.0, 1.0)
+    return r0 + t * dr, h0 + t * dh
+
+
+def spike_distance(
+    shape: SpikeShape, rho: Vector, h: Vector
+) -> tuple[Vector, Vector, Vector, Vector, Vector]:
+    """Return the signed distance of points from the spike's surface and where it is closest.
+
+    Points are given in the spike's frame: ``rho`` from its axis, ``h`` along it from the
+    apex (positive towards the housing), m. Returns (distance, closest rho, closest h,
+    normal rho, normal h): distance negative inside the spike, the closest point on its
+    surface, and the unit normal there pointing from the spike towards the point.
+    """
+    rho, h = np.atleast_1d(rho).astype(float), np.atleast_1d(h).astype(float)
+    shoulder = shape.shoulder
+    cone = _closest_on_segment(rho, h, (0.0, 0.0), shoulder)
+    side = _closest_on_segment(rho, h, shoulder, (shape.radius_m, shape.length_m))
+    d_cone = np.hypot(rho - cone[0], h - cone[1])
+    d_side = np.hypot(rho - side[0], h - side[1])
+    use_side = d_side < d_cone
+    q_rho = np.where(use_side, side[0], cone[0])
+    q_h = np.where(use_side, side[1], cone[1])
+    distance = np.where(use_side, d_side, d_cone)
+    profile = np.minimum(shape.radius_m, h * math.tan(min(shape.half_angle_rad, 1.5707)))
+    inside = (h >= 0.0) & (h <= shape.length_m) & (rho < profile)
+    sign = np.where(inside, -1.0, 1.0)
+    safe = np.where(distance > 1e-12, distance, 1.0)
+    n_rho = np.where(distance > 1e-12, sign * (rho - q_rho) / safe, 0.0)
+    n_h = np.where(distance > 1e-12, sign * (h - q_h) / safe, -1.0)
+    return sign * distance, q_rho, q_h, n_rho, n_h
+
+
+def find_jams(
+    depth_m: Vector, force_n: Vector, grain_m: float, threshold_n: float = JAM_MIN_N
+) -> tuple[Vector, Vector, list[Jam]]:
+    """Return the trace on a regular grid with its jams cut to the running median, the
+    grid, and the jams: stretches more than ``threshold_n`` above the median over one grain
+    ``grain_m``, each rising from where it last stood below :data:`RISE_FROM` of its height."""
+    order = np.argsort(depth_m)
+    grid = np.arange(0.0, float(depth_m[order][-1]) + JAM_GRID_M / 2, JAM_GRID_M)
+    force = np.interp(grid, depth_m[order], force_n[order], left=0.0)
+    window = max(3, round(grain_m / JAM_GRID_M) | 1)
+    median = median_filter(force, size=window, mode="nearest")
+    excess = force - median
+    above = excess > threshold_n
+    matrix = force.copy()
+    jams = []
+    i = 0
+    while i < grid.size:
+        if not above[i]:
+            i += 1
+            continue
+        end = i
+        while end + 1 < grid.size and above[end + 1]:
+            end += 1
+        peak = i + int(np.argmax(excess[i : end + 1]))
+        start = peak
+        while start > 0 and excess[start - 1] > RISE_FROM * excess[peak]:
+            start -= 1
+        stop = end
+        while stop + 1 < grid.size and excess[stop + 1] > 0.0:
+            stop += 1
+        matrix[start : stop + 1] = np.minimum(force, median)[start : stop + 1]
+        jams.append(Jam(float(grid[start]), float(grid[peak]), float(excess[peak])))
+        i = stop + 1
+    return grid, matrix, jams
+
+
+def first_touch(shape: SpikeShape, radius_m: float, offset_m: float) -> tuple[float, float]:
+    """Return, for a rock of ``radius_m`` whose centre lies ``offset_m`` from a straight
+    spike's line, the normal's angle ψ from the vertical at first touch (rad) and the
+    centre's height above the apex then (m, negative: below it)."""
+    alpha = shape.half_angle_rad
+    edge = radius_m * math.cos(alpha)  # the last offset touched on the apex itself
+    if offset_m <= edge:
+        psi = math.asin(min(1.0, offset_m / radius_m))
+        return psi, -radius_m * math.cos(psi)
+    along = offset_m - edge  # radial position of the touch on the flank
+    height = along * math.cos(alpha) / math.sin(alpha) - radius_m * math.sin(alpha)
+    return math.pi / 2.0 - alpha, height
+
+
+def rocks_from_jams(
+    jams: list[Jam],
+    grain_diameter_m: tuple[float, float],
+    shape: SpikeShape,
+    rng: np.random.Generator,
+) -> tuple[Rock, ...]:
+    """Return one rock per jam, placed and calibrated as the module says."""
+    rocks = []
+    alpha = shape.half_angle_rad
+    for jam in jams:
+        radius = float(rng.uniform(*grain_diameter_m)) / 2.0
+        reach = radius * math.cos(alpha) + shape.radius_m  # offsets touched on the tip
+        offset = reach * math.sqrt(float(rng.uniform()))
+        azimuth = float(rng.uniform(0.0, 2.0 * math.pi))
+        psi, height = first_touch(shape, radius, offset)
+        cos_psi = math.cos(psi)
+        ramp = max(jam.peak_m - jam.start_m, jam.excess_n / (ROCK_STIFFNESS_MAX_N_M * cos_psi**2))
+        rocks.append(
+            Rock(
+                centre_m=(
+                    offset * math.cos(azimuth),
+                    offset * math.sin(azimuth),
+                    jam.start_m - height,
+                ),
+                radius_m=radius,
+                give_way_n=jam.excess_n / cos_psi,
+                stiffness_n_m=jam.excess_n / (ramp * cos_psi**2),
+            )
+        )
+    return tuple(rocks)
+
+
+def straight_push(
+    rocks: tuple[Rock, ...], shape: SpikeShape, depth_m: Vector
+) -> tuple[Vector, Vector]:
+    """Return the rocks' vertical and horizontal force on a spike driven straight down the
+    entry line, quasi-statically, at each depth (N): each rock pushes back k δ along its
+    normal until that reaches F_g, and then no more."""
+    vertical = np.zeros_like(depth_m)
+    horizontal = np.zeros_like(depth_m)
+    for rock in rocks:
+        x, y, z = rock.centre_m
+        rho = np.full_like(depth_m, math.hypot(x, y))
+        h = depth_m - z  # the centre's height above the apex
+        distance, _, _, n_rho, n_h = spike_distance(shape, rho, h)
+        force = rock.stiffness_n_m * np.clip(rock.radius_m - distance, 0.0, None)
+        gone = np.flatnonzero(force >= rock.give_way_n)
+        if gone.size:  # it held up to F_g, reached between two samples, then let go
+            force[gone[0]] = rock.give_way_n
+            force[gone[0] + 1 :] = 0.0
+        vertical += -force * n_h
+        horizontal += force * np.abs(n_rho)
+    return vertical, horizontal
+
+
+@dataclass(frozen=True)
+class RockySoil:
+    """A coarse soil's trace split into its matrix law (N on the grid, m) and its rocks."""
+
+    depth_m: Vector
+    matrix_n: Vector
+    rocks: tuple[Rock, ...]
+    shape: SpikeShape
+    jams: tuple[Jam, ...]  # what each rock was calibrated on, in order
+
+
+def split_trace(
+    depth_m: Vector,
+    force_n: Vector,
+    grain_diameter_m: tuple[float, float],
+    tip_angle_deg: float,
+    seed: int,
+    scale: float = 1.0,
+) -> RockySoil:
+    """Return a trace's matrix and rocks (module doc), every force times ``scale``."""
+    grain = sum(grain_diameter_m) / 2.0
+    grid, matrix, jams = find_jams(depth_m, np.asarray(force_n) * scale, grain)
+    shape = SpikeShape(tip_angle_deg=tip_angle_deg)
+    rocks = rocks_from_jams(jams, grain_diameter_m, shape, np.random.default_rng(seed))
+    return RockySoil(grid, matrix, rocks, shape, tuple(jams))
