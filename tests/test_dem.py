@@ -162,6 +162,8 @@ def test_an_ensemble_runs_in_parallel_resumes_and_fits_all_packings(tmp_path: Pa
         # Depth from the first contact: the force first exceeds 0.05 N at depth ~0.
         first = trace.depth_m[np.argmax(trace.force_n > meta["contact_force_n"])]
         assert abs(first) < 0.0005 and meta["depth_offset_m"] == meta["first_contact_depth_m"]
+        # ... and the push went the full depth past it.
+        assert trace.depth_m.max() == pytest.approx(QUICK.depth_max_m, abs=0.002)
     stamp = (tmp_path / "seed_3.csv").stat().st_mtime_ns
     again = run_dem_ensemble(soil, tmp_path, [3, 4], pointed)  # nothing left to run
     assert (tmp_path / "seed_3.csv").stat().st_mtime_ns == stamp

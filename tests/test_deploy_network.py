@@ -286,25 +286,57 @@ def test_a_yaml_only_template_is_used_by_the_planner(tmp_path: Path, capsys):
     assert all(s["ok"] and abs(s["depth_m"] - 0.09) < 0.003 for s in report["stations"])
 
 
-def test_stationxml_reads_back_in_obspy_with_three_stations(apollo):
+def test_stationxml_validates_and_its_response_restores_ground_velocity(apollo):
+    """The StationXML passes the FDSN schema; stations sit at the ground surface with the
+    spike's depth, on hand-computed coordinates, dated from the deployment; and a sine of
+    known ground velocity turned into counts by the stated response comes back out of
+    ObsPy's ``remove_response``."""
     obspy = pytest.importorskip("obspy")
+    import numpy as np
+    from obspy.io.stationxml.core import validate_stationxml
+
     from action_templates.execution.stationxml import BODY_RADIUS_M, local_to_geographic
 
     _, out = apollo
-    inventory = obspy.read_inventory(str(out / "apollo14.xml"))
-    stations = inventory[0].stations
-    assert [s.code for s in stations] == ["G1", "G2", "G3"]
+    path = out / "apollo14.xml"
+    assert validate_stationxml(str(path)) == (True, ())
+    inventory = obspy.read_inventory(str(path))
+    network = inventory[0]
+    assert network.code == "XX" and "moon" in network.description
+    assert [s.code for s in network.stations] == ["G1", "G2", "G3"]
     report = json.loads((out / "report.json").read_text())
-    for station, row in zip(stations, report["stations"], strict=True):
+    start = obspy.UTCDateTime(report["start_time"])
+    assert network.start_date == start
+    for station, row in zip(network.stations, report["stations"], strict=True):
         x, y, z = row["as_built_xyz"]
-        assert station.elevation == pytest.approx(z, abs=1e-4)  # report rounds to 0.1 mm
+        channel = station.channels[0]
+        # Elevation is the ground's, the spike's tip lies its depth below it.
+        assert station.elevation == pytest.approx(z + row["depth_m"], abs=2e-4)
+        assert channel.depth == pytest.approx(row["depth_m"], abs=1e-4)
         # Hand-computed equirectangular offsets on the Moon's sphere.
         lat = -3.6453 + math.degrees(y / 1_737_400.0)
         lon = -17.4714 + math.degrees(x / (1_737_400.0 * math.cos(math.radians(-3.6453))))
         assert station.latitude == pytest.approx(lat, abs=1e-6)
         assert station.longitude == pytest.approx(lon, abs=1e-6)
-        assert station.channels[0].dip == -90.0
+        assert (channel.code, channel.dip, channel.sample_rate) == ("DPZ", -90.0, 500.0)
+        assert start < station.start_date == obspy.UTCDateTime(row["deployed_utc"])
         assert any("tilt" in c.value for c in station.comments)
+    # 2 mm/s of ground velocity at 25 Hz, in counts through the two stages, and back.
+    sampling, f = 500.0, 25.0
+    t = np.arange(0, 4.0, 1 / sampling)
+    velocity = 2e-3 * np.sin(2 * np.pi * f * t)
+    response = network.stations[0].channels[0].response
+    gain = response.get_evalresp_response_for_frequencies([f], output="VEL")[0]
+    counts = abs(gain) * 2e-3 * np.sin(2 * np.pi * f * t + np.angle(gain))
+    header = {"network": "XX", "station": "G1", "location": "00", "channel": "DPZ"}
+    header.update(sampling_rate=sampling, starttime=network.stations[0].start_date)
+    trace = obspy.Trace(counts, header=header)
+    trace.remove_response(inventory=inventory, output="VEL", pre_filt=[2, 5, 150, 200])
+    middle = slice(500, 1500)
+    assert np.abs(trace.data[middle] - velocity[middle]).max() < 0.05 * 2e-3
     assert BODY_RADIUS_M["moon"] == 1_737_400.0
     lat, lon, h = local_to_geographic(0.0, 0.0, 5.0, {"lat_deg": 1.0, "lon_deg": 2.0})
     assert (lat, lon, h) == (1.0, 2.0, 5.0)
+    assert local_to_geographic(0.0, 0.0, 0.0, {"lat_deg": 0.0, "lon_deg": 226.2})[1] == (
+        pytest.approx(-133.8)
+    )

@@ -126,6 +126,13 @@ BROKEN = [
         "less than or equal",
     ),
     (lambda d: d.update(body="venus"), "body", "is not one of"),
+    # FDSN codes, checked before any planning: a station 1–5 characters A–Z 0–9.
+    (lambda d: d["receivers"][0].update(name="GEO123"), "receivers[0].name", "FDSN station"),
+    (lambda d: d["receivers"][0].update(code="g1"), "receivers[0].code", "FDSN station"),
+    (lambda d: d["receivers"][1].update(code="G1"), "receivers[1].code", "used twice"),
+    (lambda d: d.update(network_code="ABC"), "network_code", "FDSN network"),
+    (lambda d: d.update(start_time="yesterday"), "start_time", "ISO 8601"),
+    (lambda d: d["origin"].update(body="mars"), "origin.body", "not the layout's body"),
 ]
 
 
@@ -197,3 +204,18 @@ def test_the_planner_backtracks_over_base_poses_and_says_when_none_works(tmp_pat
     data["world"]["terrain"]["rocks"] = ring
     with pytest.raises(PlanningError, match=r"leg lander → G1: .*no base pose around site_G1"):
         plan_network(load_layout(_write(tmp_path, data, "ring.yaml")), registry)
+
+
+def test_station_codes_network_code_start_time_and_longitude(tmp_path):
+    """A receiver's code stands in for a name that is no FDSN code; a Mars longitude east of
+    180° is given in (−180°, 180°]; the start time is read as UTC."""
+    data = _apollo()
+    data["receivers"][0].update(name="geophone_one", code="GONE")
+    data.update(network_code="XA", start_time="2027-03-01T06:00:00Z", body="mars")
+    data["origin"].update(lon_deg=226.2, body="mars")
+    layout = load_layout(_write(tmp_path, data))
+    assert [r.code for r in layout.receivers] == ["GONE", "G2", "G3"]
+    assert layout.network_code == "XA"
+    assert layout.start_time.isoformat() == "2027-03-01T06:00:00+00:00"
+    assert layout.origin["lon_deg"] == pytest.approx(226.2 - 360.0)
+    assert load_layout(APOLLO).network_code == "XX"  # the default

@@ -16,9 +16,9 @@ rover: {rack_capacity: 3, odometry_drift: 0.002}
 sources:
   - {name: hammer, position: [0, 1.5]}
 receivers:
-  - {name: basalt_box, position: [1.0, 0.0]}
-  - {name: clay_box, position: [2.0, 0.0]}
-  - {name: martian_box, position: [3.0, 0.0]}
+  - {name: basalt_box, code: BAS, position: [1.0, 0.0]}
+  - {name: clay_box, code: CLAY, position: [2.0, 0.0]}
+  - {name: martian_box, code: MARS, position: [3.0, 0.0]}
 tolerances: {distance_m: 0.02, tilt_deg: 7.0, max_slope_deg: 10}
 controller: impedance_ff
 end_effector: docking

@@ -11,7 +11,7 @@ from ..errors import InputError
 from ..execution.events import StepFinished
 from ..execution.network import deploy_network
 from ..execution.report import write_report
-from ..execution.stationxml import write_stationxml
+from ..execution.stationxml import GeophoneSensor, require_obspy, write_stationxml
 from ..network.layout import load_layout
 from ..planning.pddl import write_pddl
 from ..planning.planner import plan_network
@@ -122,9 +122,16 @@ def _report_user_templates(registry, plan) -> None:
 def run_deploy_network(args: argparse.Namespace) -> int:
     """Plan, deploy, report; a bug stops the run after the report of what it reached."""
     layout = load_layout(args.layout)
-    if args.stationxml and layout.origin is None:
-        raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")
     registry = load_registry(args.templates)
+    sensor = None
+    if args.stationxml:  # everything StationXML needs, checked before any simulation
+        if layout.origin is None:
+            raise InputError(
+                layout.path, None, "origin", "--stationxml needs an origin in the layout"
+            )
+        geophone = registry.classes["geophone"]
+        sensor = GeophoneSensor.from_properties(geophone.properties, str(geophone.path))
+        require_obspy()
     plan = plan_network(layout, registry)
     out = args.out or Path("out") / layout.name
     out.mkdir(parents=True, exist_ok=True)
@@ -139,12 +146,12 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     except BaseException as exc:  # a bug or Ctrl-C: write what the run reached, then stop
         run = getattr(exc, "partial_run", None)
         if run is not None:
-            _write_outputs(run, out, None)
+            _write_outputs(run, out, None, None)
         raise
     finally:
         if recorder is not None:
             recorder.close()
-    written = _write_outputs(run, out, args.stationxml)
+    written = _write_outputs(run, out, args.stationxml, sensor)
     for station in run.stations.values():
         verdict = "ok" if station.ok else f"FAILED ({station.failure})"
         tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.2f}°"
@@ -156,13 +163,15 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     return 0 if run.ok else 1
 
 
-def _write_outputs(run, out: Path, stationxml: Path | None) -> list[Path]:
+def _write_outputs(
+    run, out: Path, stationxml: Path | None, sensor: GeophoneSensor | None
+) -> list[Path]:
     """Write the report, the map and (if asked) StationXML; return the paths."""
     json_path, md_path = write_report(run, out)
     plot_network_map(run, out / "map.png")
     written = [json_path, md_path, out / "map.png"]
-    if stationxml:
-        written.append(write_stationxml(run, stationxml))
+    if stationxml and sensor is not None:
+        written.append(write_stationxml(run, stationxml, sensor))
     return written
 
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from functools import cache
 from pathlib import Path
 
@@ -65,6 +66,7 @@ class StationOutcome:
     moved_m: float = 0.0
     moved_because: str = ""
     images: list[str] = field(default_factory=list)  # files the station's steps wrote
+    deployed_s: float | None = None  # the run's clock when its goal was met, s
 
 
 @dataclass
@@ -75,6 +77,8 @@ class NetworkRun:
     steps: list[StepResult] = field(default_factory=list)
     stations: dict[str, StationOutcome] = field(default_factory=dict)
     error: str = ""
+    #: When the run's clock started, UTC: the layout's start_time, else the wall clock.
+    start_time: datetime = field(default_factory=lambda: datetime.now(UTC).replace(microsecond=0))
 
     @property
     def ok(self) -> bool:
@@ -146,6 +150,8 @@ def deploy_network(
     """
     seed = plan.layout.seed if seed is None else seed
     run = NetworkRun(plan, stations=_stations(plan))
+    if plan.layout.start_time is not None:
+        run.start_time = plan.layout.start_time
     robot = network_robot(plan, registry, seed)
     executor = Executor(registry, robot, plan.sites, plan.settings, observers, output_dir)
     try:
@@ -200,6 +206,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
         if result.ok:
             if goals[station.name] <= state and not station.ok:
                 station.ok, station.failure = True, ""
+                station.deployed_s = executor.robot.time_s
                 executor.emit(StationDone(executor.robot.time_s, station))
             continue
         station.failure = f"{result.action}: {result.message}" + "".join(

@@ -9,6 +9,7 @@ as-built, error), the IMU tilt, the depth, the attempts, and why it failed if it
 from __future__ import annotations
 
 import json
+from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +24,7 @@ def _round(values, digits: int = 4):
 def report_dict(run: NetworkRun) -> dict[str, Any]:
     """Return the report as plain data."""
     layout = run.plan.layout
+    codes = {r.name: r.code or r.name for r in layout.receivers}
     stations = []
     for station in run.stations.values():
         distances = {}
@@ -62,6 +64,10 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
                 else round(station.true_tilt_deg, 3),
                 "depth_m": None if station.depth_m is None else round(station.depth_m, 4),
                 "attempts": station.attempts,
+                "code": codes[station.name],
+                "deployed_utc": None
+                if station.deployed_s is None
+                else (run.start_time + timedelta(seconds=station.deployed_s)).isoformat(),
                 "images": list(station.images),
                 "ok": station.ok,
                 "failure": station.failure,
@@ -69,6 +75,8 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
         )
     return {
         "network": layout.name,
+        "network_code": layout.network_code,
+        "start_time": run.start_time.isoformat(),
         "description": layout.description,
         "body": layout.body,
         "layout": str(layout.path),

@@ -1,18 +1,31 @@
-"""Export an as-built network as a StationXML inventory (ObsPy, the optional ``seismo`` extra).
+"""Export an as-built network as FDSN StationXML (ObsPy, the optional ``seismo`` extra).
 
 Positions in the layout's local frame (m; x east, y north, z up) become latitude, longitude
 and elevation about the layout's ``origin`` on a sphere of the body's mean radius (IAU:
 Moon 1 737.4 km, Mars 3 389.5 km, Earth 6 371.0 km): φ = φ₀ + y / R, λ = λ₀ + x / (R cos φ₀),
-h = h₀ + z — the small-offset (equirectangular) form, better than 1 mm over a few km.
-StationXML knows only Earth; the body is named in the network's description and every
-station's comments. One station a geophone, one vertical channel (``SHZ``, dip −90°) at the
-spike's depth; the emplacement quality (tilt, depth, attempts, the simulator's truth) goes
-into comments.
+h = h₀ + z — the small-offset (equirectangular) form, better than 1 mm over a few km;
+longitudes are given in (−180°, 180°]. StationXML knows only Earth; the body is named in the
+network's description and every station's comments.
+
+One station a geophone, one vertical channel: its SEED code is the band code of the
+sample rate for a short-period sensor, instrument ``P`` (geophone) and orientation ``Z``
+(SEED Reference Manual, Appendix A), e.g. ``DPZ`` at 500 Hz. Station and channel Elevation
+are the ground surface's at the station; the channel's Depth is the spike's (how far below
+the surface its tip went). Start dates are the deployment's: the run's start time plus the
+run's clock when the station was deployed. The Response has two stages: the geophone as a
+velocity transducer, H(s) = S s² / (s² + 2 h ω₀ s + ω₀²) (two zeros at 0, poles
+−h ω₀ ± i ω₀ √(1 − h²); S its sensitivity in V/(m/s)), normalised at twice its natural
+frequency, and the digitiser's gain (counts/V); the values come from the geophone's
+object-class file. The emplacement (tilt, depth, attempts, the simulator's truth) goes into
+comments.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
@@ -21,39 +34,186 @@ from .network import NetworkRun
 
 BODY_RADIUS_M = {"moon": 1_737_400.0, "mars": 3_389_500.0, "earth": 6_371_000.0}
 
+#: SEED band codes of short-period sensors (corner period < 10 s), by the lowest sample
+#: rate (Hz) each covers.
+BAND_CODES = ((5000.0, "J"), (1000.0, "G"), (250.0, "D"), (80.0, "E"), (10.0, "S"), (1.0, "M"))
+
+
+@dataclass(frozen=True)
+class GeophoneSensor:
+    """A geophone's response and its digitiser: natural frequency (Hz), damping ratio,
+    sensitivity (V/(m/s)), sample rate (Hz), digitiser gain (counts/V), model name."""
+
+    natural_frequency_hz: float
+    damping_ratio: float
+    sensitivity_v_m_s: float
+    sample_rate_hz: float
+    digitizer_counts_per_v: float
+    model: str = "geophone"
+    source: str = field(default="geophone object class", compare=False)  # for errors
+
+    def __post_init__(self) -> None:
+        positive = ("natural_frequency_hz", "sensitivity_v_m_s", "digitizer_counts_per_v")
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise InputError(self.source, None, f"properties.sensor_{name}", "must be > 0")
+        if not 0.0 < self.damping_ratio < 1.0:
+            raise InputError(
+                "geophone object class",
+                None,
+                "properties.sensor_damping_ratio",
+                "must lie in (0, 1)",
+            )
+        if self.sample_rate_hz < BAND_CODES[-1][0]:
+            raise InputError(
+                self.source,
+                None,
+                "properties.sensor_sample_rate_hz",
+                f"{self.sample_rate_hz:g} Hz is below the short-period bands (≥ 1 Hz)",
+            )
+
+    @classmethod
+    def from_properties(
+        cls, properties: Mapping[str, Any], source: str = "geophone object class"
+    ) -> GeophoneSensor:
+        """Read the sensor from an object class's ``properties`` (``sensor_*`` keys)."""
+        try:
+            return cls(
+                float(properties["sensor_natural_frequency_hz"]),
+                float(properties["sensor_damping_ratio"]),
+                float(properties["sensor_sensitivity_v_m_s"]),
+                float(properties["sensor_sample_rate_hz"]),
+                float(properties["sensor_digitizer_counts_per_v"]),
+                str(properties.get("sensor_model", "geophone")),
+                source,
+            )
+        except KeyError as exc:
+            raise InputError(
+                source, None, f"properties.{exc.args[0]}", "needed for StationXML"
+            ) from None
+
+    @property
+    def poles(self) -> list[complex]:
+        """Return the two poles of the velocity transducer, rad/s."""
+        w0, h = 2.0 * math.pi * self.natural_frequency_hz, self.damping_ratio
+        root = w0 * math.sqrt(max(0.0, 1.0 - h * h))
+        return [complex(-h * w0, root), complex(-h * w0, -root)]
+
+    @property
+    def normalization_frequency_hz(self) -> float:
+        """Return where the response is normalised: twice the natural frequency, Hz."""
+        return 2.0 * self.natural_frequency_hz
+
+    def normalization_factor(self) -> float:
+        """Return A0, so that |A0 s² / ((s − p₁)(s − p₂))| = 1 at the normalisation frequency."""
+        s = complex(0.0, 2.0 * math.pi * self.normalization_frequency_hz)
+        p1, p2 = self.poles
+        return 1.0 / abs(s * s / ((s - p1) * (s - p2)))
+
+    @property
+    def channel_code(self) -> str:
+        """Return the SEED channel code: band by sample rate, ``P`` geophone, ``Z``."""
+        band = next(code for lowest, code in BAND_CODES if self.sample_rate_hz >= lowest)
+        return f"{band}PZ"
+
+
+def normalised_longitude(lon_deg: float) -> float:
+    """Return a longitude in (−180°, 180°]."""
+    lon = math.remainder(lon_deg, 360.0)
+    return 180.0 if lon == -180.0 else lon
+
 
 def local_to_geographic(
     x_m: float, y_m: float, z_m: float, origin: dict[str, Any]
 ) -> tuple[float, float, float]:
-    """Return (latitude °, longitude °, elevation m) of a local point about ``origin``."""
+    """Return (latitude °, longitude ° in (−180, 180], elevation m) of a local point."""
     radius = BODY_RADIUS_M[origin.get("body", "earth")]
     lat0 = math.radians(origin["lat_deg"])
     lat = origin["lat_deg"] + math.degrees(y_m / radius)
     lon = origin["lon_deg"] + math.degrees(x_m / (radius * math.cos(lat0)))
-    return lat, lon, origin.get("elevation_m", 0.0) + z_m
+    return lat, normalised_longitude(lon), origin.get("elevation_m", 0.0) + z_m
 
 
-def write_stationxml(run: NetworkRun, path: Path) -> Path:
-    """Write the deployed stations of ``run`` to ``path``; raise if ObsPy is missing."""
+def require_obspy() -> None:
+    """Raise a one-line error if ObsPy (the ``seismo`` extra) is not installed."""
     try:
-        from obspy import UTCDateTime
-        from obspy.core.inventory import Channel, Comment, Inventory, Network, Site, Station
+        import obspy  # noqa: F401
     except ImportError:
         raise ExecutionError("StationXML needs ObsPy: pip install -e '.[seismo]'") from None
+
+
+def _response(sensor: GeophoneSensor):
+    """Return the ObsPy Response: geophone (M/S → V) then digitiser (V → COUNTS)."""
+    from obspy.core.inventory.response import (
+        CoefficientsTypeResponseStage,
+        InstrumentSensitivity,
+        PolesZerosResponseStage,
+        Response,
+    )
+
+    f_n = sensor.normalization_frequency_hz
+    geophone = PolesZerosResponseStage(
+        stage_sequence_number=1,
+        stage_gain=sensor.sensitivity_v_m_s,
+        stage_gain_frequency=f_n,
+        input_units="M/S",
+        output_units="V",
+        pz_transfer_function_type="LAPLACE (RADIANS/SECOND)",
+        normalization_frequency=f_n,
+        zeros=[0j, 0j],
+        poles=sensor.poles,
+        normalization_factor=sensor.normalization_factor(),
+        input_units_description="velocity in meters per second",
+        output_units_description="volts",
+    )
+    digitizer = CoefficientsTypeResponseStage(
+        stage_sequence_number=2,
+        stage_gain=sensor.digitizer_counts_per_v,
+        stage_gain_frequency=f_n,
+        input_units="V",
+        output_units="COUNTS",
+        cf_transfer_function_type="DIGITAL",
+        numerator=[],
+        denominator=[],
+        decimation_input_sample_rate=sensor.sample_rate_hz,
+        decimation_factor=1,
+        decimation_offset=0,
+        decimation_delay=0.0,
+        decimation_correction=0.0,
+    )
+    sensitivity = InstrumentSensitivity(
+        value=sensor.sensitivity_v_m_s * sensor.digitizer_counts_per_v,
+        frequency=f_n,
+        input_units="M/S",
+        output_units="COUNTS",
+    )
+    return Response(instrument_sensitivity=sensitivity, response_stages=[geophone, digitizer])
+
+
+def write_stationxml(run: NetworkRun, path: Path, sensor: GeophoneSensor) -> Path:
+    """Write the deployed stations of ``run`` to ``path``; raise if ObsPy is missing."""
+    require_obspy()
+    from obspy import UTCDateTime
+    from obspy.core.inventory import Channel, Comment, Equipment, Inventory, Network, Site, Station
+
     layout = run.plan.layout
     origin = layout.origin
     if origin is None:
         raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")
     origin = {"body": layout.body, **origin}
+    start = UTCDateTime(run.start_time)
+    codes = {r.name: r.code or r.name for r in layout.receivers}
     stations = []
     for s in run.stations.values():
         if s.as_built_xyz is None:
             continue
-        lat, lon, elevation = local_to_geographic(*s.as_built_xyz, origin)
         depth = s.depth_m or 0.0
+        x, y, tip_z = s.as_built_xyz
+        lat, lon, elevation = local_to_geographic(x, y, tip_z + depth, origin)
+        deployed = UTCDateTime(run.start_time + timedelta(seconds=s.deployed_s or 0.0))
         comments = [
             Comment(
-                f"body: {origin['body']}; local as-built x, y, z = "
+                f"body: {origin['body']}; local as-built spike tip x, y, z = "
                 + ", ".join(f"{v:.4f}" for v in s.as_built_xyz)
                 + " m"
             ),
@@ -70,7 +230,7 @@ def write_stationxml(run: NetworkRun, path: Path) -> Path:
                 )
             )
         channel = Channel(
-            code="SHZ",
+            code=sensor.channel_code,
             location_code="00",
             latitude=lat,
             longitude=lon,
@@ -78,26 +238,31 @@ def write_stationxml(run: NetworkRun, path: Path) -> Path:
             depth=depth,
             azimuth=0.0,
             dip=-90.0,
+            sample_rate=sensor.sample_rate_hz,
+            start_date=deployed,
+            sensor=Equipment(type="geophone", model=sensor.model),
+            response=_response(sensor),
         )
         stations.append(
             Station(
-                code=s.name,
+                code=codes[s.name],
                 latitude=lat,
                 longitude=lon,
                 elevation=elevation,
                 site=Site(name=f"{layout.name} {s.name} ({s.soil})"),
                 channels=[channel],
                 comments=comments,
-                creation_date=UTCDateTime(0),
+                start_date=deployed,
+                creation_date=deployed,
             )
         )
-    code = "".join(ch for ch in layout.name.upper() if ch.isalnum())[:2] or "XX"
     network = Network(
-        code=code,
+        code=layout.network_code,
         stations=stations,
-        description=f"{layout.name} on the {layout.body}, as built by action-templates",
+        start_date=start,
+        description=f"{layout.name} on the {origin['body']}, as built by action-templates",
     )
     inventory = Inventory(networks=[network], source="action-templates")
     path.parent.mkdir(parents=True, exist_ok=True)
-    inventory.write(str(path), format="STATIONXML")
+    inventory.write(str(path), format="STATIONXML", validate=True)
     return path

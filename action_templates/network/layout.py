@@ -7,6 +7,14 @@ far the as-built distances may differ from them. The file is checked against
 ``schemas/layout.schema.json`` and then for what a schema cannot say: unique names, known
 sources and soils, everything on the terrain.
 
+Every receiver is a station of the seismic network, with an FDSN station code: its
+``code``, or its name where that is one (1–5 characters A–Z, 0–9; FDSN StationXML and the
+SEED manual). The network has an FDSN network code (``network_code``, 1–2 characters; by
+default ``XX``, the code FDSN keeps for networks that have none) and a ``start_time`` (UTC,
+ISO 8601) the deployment starts at, so the stations' dates are the deployment's. An
+``origin`` ties the local frame to the body's latitude and longitude; its longitude is
+normalised to (−180°, 180°] here, so a Mars longitude of 226.2° E is −133.8°.
+
 Optional goals say what must hold at the end besides every geophone deployed:
 ``station_goals`` are literals over the one variable ``s``, each to hold for every receiver
 with ``s`` bound to its site object (e.g. ``imaged(s)``); ``goals`` are ground facts over
@@ -18,7 +26,9 @@ against the templates' vocabulary by the planner, which reports a wrong one with
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -30,14 +40,19 @@ from ..yamlio import Document, load_document, validate
 XY = tuple[float, float]
 STATION_VARIABLE = "s"  # the variable of a station goal: the receiver's site object
 GOAL_FIELDS = ("station_goals", "goals")
+#: FDSN codes: a station 1–5 characters A–Z, 0–9; a network 1–2.
+STATION_CODE = re.compile(r"[A-Z0-9]{1,5}")
+NETWORK_CODE = re.compile(r"[A-Z0-9]{1,2}")
+DEFAULT_NETWORK_CODE = "XX"
 
 
 @dataclass(frozen=True)
 class Station:
-    """A named point of the network (a source or a receiver), m."""
+    """A named point of the network (a source or a receiver), m; a receiver's FDSN code."""
 
     name: str
     position: XY
+    code: str = ""
 
 
 @dataclass(frozen=True)
@@ -106,6 +121,8 @@ class Layout:
     station_goals: tuple[str, ...] = ()
     goals: tuple[str, ...] = ()
     goal_lines: dict[str, int] = field(default_factory=dict)
+    network_code: str = DEFAULT_NETWORK_CODE
+    start_time: datetime | None = None  # UTC; None: when the run starts
 
     @property
     def gravity_m_s2(self) -> float:
@@ -206,6 +223,7 @@ def layout_from_document(doc: Document) -> Layout:
         sources.append(Station(s["name"], tuple(map(float, s["position"]))))
     by_name = {s.name: s for s in sources}
     receivers = []
+    codes: dict[str, tuple] = {}
     for i, r in enumerate(data["receivers"]):
         claim(r["name"], ("receivers", i, "name"))
         if "position" in r:
@@ -216,7 +234,20 @@ def layout_from_document(doc: Document) -> Layout:
                 known = ", ".join(by_name)
                 raise doc.error(("receivers", i, "from"), f"no source {r['from']!r} ({known})")
             position = from_bearing(source.position, r["distance_m"], r["bearing_deg"])
-        receivers.append(Station(r["name"], position))
+        code = r.get("code", r["name"])
+        if not STATION_CODE.fullmatch(code):
+            field_name = "code" if "code" in r else "name"
+            raise doc.error(
+                ("receivers", i, field_name),
+                f"{code!r} is not an FDSN station code (1–5 characters A–Z, 0–9)"
+                + ("" if "code" in r else "; give the receiver a 'code'"),
+            )
+        where = ("receivers", i, "code" if "code" in r else "name")
+        if code in codes:
+            line = doc.line_of(codes[code])
+            raise doc.error(where, f"station code {code!r} is used twice (also at line {line})")
+        codes[code] = where
+        receivers.append(Station(r["name"], position, code))
     world = data["world"]
     terrain_data = world["terrain"]
     lander = tuple(map(float, data["lander"]["position"]))
@@ -264,6 +295,12 @@ def layout_from_document(doc: Document) -> Layout:
         for i, region in enumerate(world.get("soil_regions", []))
     )
     goals = {kind: _goals(doc, kind) for kind in GOAL_FIELDS}
+    network_code = data.get("network_code", DEFAULT_NETWORK_CODE)
+    if not NETWORK_CODE.fullmatch(network_code):
+        raise doc.error(
+            ("network_code",),
+            f"{network_code!r} is not an FDSN network code (1–2 characters A–Z, 0–9)",
+        )
     tol = data["tolerances"]
     rover = data.get("rover", {})
     return Layout(
@@ -285,7 +322,9 @@ def layout_from_document(doc: Document) -> Layout:
         controller=data.get("controller"),
         end_effector=data.get("end_effector", "docking"),
         path=doc.path,
-        origin=data.get("origin"),
+        origin=_origin(doc),
+        network_code=network_code,
+        start_time=_start_time(doc),
         lines={name: doc.line_of(where) for name, where in names.items()},
         station_goals=goals["station_goals"],
         goals=goals["goals"],
@@ -295,6 +334,35 @@ def layout_from_document(doc: Document) -> Layout:
             for i in range(len(goals[kind]))
         },
     )
+
+
+def _origin(doc: Document) -> dict[str, Any] | None:
+    """Return the origin with its longitude normalised to (−180°, 180°] and its body the
+    layout's (an origin naming another body is refused)."""
+    origin = doc.data.get("origin")
+    if origin is None:
+        return None
+    body = origin.get("body", doc.data["body"])
+    if body != doc.data["body"]:
+        raise doc.error(
+            ("origin", "body"), f"{body!r} is not the layout's body {doc.data['body']!r}"
+        )
+    lon = math.remainder(float(origin["lon_deg"]), 360.0)
+    return {**origin, "body": body, "lon_deg": 180.0 if lon == -180.0 else lon}
+
+
+def _start_time(doc: Document) -> datetime | None:
+    """Return the layout's start time in UTC, or None."""
+    text = doc.data.get("start_time")
+    if text is None:
+        return None
+    try:
+        when = datetime.fromisoformat(str(text).replace("Z", "+00:00"))
+    except ValueError:
+        raise doc.error(
+            ("start_time",), f"{text!r} is not an ISO 8601 time (e.g. 2027-03-01T06:00:00Z)"
+        ) from None
+    return when.replace(tzinfo=UTC) if when.tzinfo is None else when.astimezone(UTC)
 
 
 def _features(value: int | list) -> int | tuple[dict[str, Any], ...]:

@@ -15,7 +15,8 @@ constant speed (TranslationEngine); its tip is flat or, with ``tip_angle_deg`` >
 of that included angle. The vertical component of the contact forces on its facets is summed
 at every record. The depth is counted from the surface (mean of the highest sphere tops) or,
 with ``depth_origin: contact``, from the first record where the force exceeds
-``contact_force_n`` (the robot finds the surface the same way).
+``contact_force_n`` (the robot finds the surface the same way), and the push then goes
+``depth_max_m`` past that first contact, so every trace covers the spike's full length.
 
 Progress is printed to stdout as ``PROGRESS <phase> <fraction>`` lines; the trace is written as
 CSV with ``# key: value`` header lines that hold every parameter and the YADE version.
@@ -201,6 +202,8 @@ for i in spike_ids:
 velocity = params["velocity_m_s"]
 depth_max = params["depth_max_m"]
 rows = []
+from_contact = params["depth_origin"] == "contact"
+contact = []  # the depth of the first contact, once met
 
 
 def record():
@@ -208,8 +211,13 @@ def record():
     fz = sum(O.forces.f(i)[2] for i in spike_ids)
     depth = surface_z - tip_z
     rows.append((O.time - t_start, depth, fz))
-    progress("insert", (depth + tip_z0 - surface_z) / (depth_max + tip_z0 - surface_z))
-    if depth >= depth_max:
+    if not contact and fz > params["contact_force_n"]:
+        contact.append(depth)
+    # Counted from the first contact, the push goes depth_max past it (none met: past the
+    # surface); from the surface, depth_max past that.
+    end = depth_max + (contact[0] if from_contact and contact else 0.0)
+    progress("insert", (depth + tip_z0 - surface_z) / (end + tip_z0 - surface_z))
+    if depth >= end:
         O.pause()
 
 

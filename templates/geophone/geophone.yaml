@@ -11,6 +11,15 @@ properties:
                                 # tolerances.distance_m replaces it
   imu_noise_deg: 0.05           # accelerometer tilt noise, one sample (1 sigma)
   imu_bias_deg: 0.2             # fixed tilt bias of the IMU mounting
+  # The seismic sensor in the housing, for StationXML: a 10 Hz exploration geophone of the
+  # SM-24 class with its 1 kOhm damping shunt (datasheet values: 10 Hz, damping 0.686,
+  # 20.9 V/(m/s) shunted), read by a 24-bit digitiser over +-10 V (2^23 / 20 V counts per V).
+  sensor_model: 10 Hz geophone (SM-24 class)
+  sensor_natural_frequency_hz: 10.0
+  sensor_damping_ratio: 0.686
+  sensor_sensitivity_v_m_s: 20.9
+  sensor_sample_rate_hz: 500.0
+  sensor_digitizer_counts_per_v: 419430.4
 templates:
   - grasp_geophone.yaml
   - imu_realign.yaml
