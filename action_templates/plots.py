@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from .robot.localisation import ellipse_95
 from .soil.empirical import EmpiricalFit, stiffness_force
 
 
@@ -266,16 +268,42 @@ def plot_network_map(run, path: str | Path) -> Path:
     for source in layout.sources:
         ax.plot(*source.position, "*", color="tab:red", ms=14)
         ax.annotate(source.name, source.position, textcoords="offset points", xytext=(4, 6))
+    from matplotlib.patches import Ellipse
+
+    # The 95 % ellipses are millimetres on a map of metres: drawn enlarged, the same for all.
+    majors = [ellipse_95(np.array(s.covariance))[0] for s in run.stations.values() if s.covariance]
+    span = max(terrain.x[-1] - terrain.x[0], terrain.y[-1] - terrain.y[0])
+    scale = 0.03 * span / max(majors) if majors and max(majors) > 0 else 1.0
     for station in run.stations.values():
         ax.plot(*station.planned_xyz[:2], "o", mfc="none", mec="tab:orange", ms=10)
         if station.as_built_xyz is not None:
-            color = "tab:green" if station.ok else "tab:red"
+            color = "tab:green" if station.ok and not station.undetected else "tab:red"
             ax.plot(*station.as_built_xyz[:2], "x", color=color, ms=9, mew=2)
+            if station.covariance is not None:
+                major, minor, angle = ellipse_95(np.array(station.covariance))
+                ax.add_patch(
+                    Ellipse(
+                        station.as_built_xyz[:2],
+                        2 * scale * major,
+                        2 * scale * minor,
+                        angle=math.degrees(angle),
+                        fill=False,
+                        color=color,
+                        lw=1.0,
+                    )
+                )
+        if station.true_xyz is not None:
+            true = np.array(station.as_built_xyz[:2]) + scale * (
+                np.array(station.true_xyz[:2]) - np.array(station.as_built_xyz[:2])
+            )
+            ax.plot(*true, ".", color="black", ms=5)
         ax.annotate(
             station.name, station.planned_xyz[:2], textcoords="offset points", xytext=(5, -12)
         )
     ax.plot([], [], "o", mfc="none", mec="tab:orange", label="planned")
     ax.plot([], [], "x", color="tab:green", label="as built (ok)")
+    ax.plot([], [], "o", mfc="none", color="tab:green", label=f"95 % ellipse, × {scale:.0f}")
+    ax.plot([], [], ".", color="black", label=f"true position, offset × {scale:.0f}")
     ax.plot([], [], "-", color="tab:blue", label="route")
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
@@ -284,7 +312,7 @@ def plot_network_map(run, path: str | Path) -> Path:
         f"{len(run.stations)} stations deployed"
     )
     ax.set_aspect("equal")
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=4, fontsize=8)
     fig.tight_layout()
     return _save(fig, plt, path)
 

@@ -20,6 +20,7 @@ predicates:
   stored: [geophone, lander]     # the geophone waits at the lander for the rack
   tilted: [geophone, site]       # released, but standing beyond the tilt limit
   blocked: [geophone, site]      # held, its spike stopped short of full depth
+  localised: [rover]             # the rover has fused a beacon sighting since it last drove
 deployment:
   # The symbolic problem of a network, over r (the rover), l (the lander), s (a receiver's
   # site) and g (a geophone); the planner builds the initial state and each leg's sub-goal

@@ -171,7 +171,7 @@ def test_plan_writes_pddl(tmp_path, capsys):
     for action in ("drive_to", "grasp_geophone", "imu_realign", "place", "insert"):
         assert f"(:action {action}" in domain
     assert "(deployed g3 site_G3)" in problem
-    assert "18 steps" in capsys.readouterr().out
+    assert "21 steps" in capsys.readouterr().out  # 7 a station, localise among them
 
 
 def test_route_drives_around_a_crater(registry, tmp_path):

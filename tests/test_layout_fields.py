@@ -96,14 +96,16 @@ def test_a_network_goal_is_planned_on_the_last_leg(tmp_path, capsys):
 def test_the_distance_tolerance_is_the_limit_of_the_insertion_postcondition(tmp_path):
     registry = load_registry()
     check = next(
-        c for c in registry.template("insert").postconditions if c.measurement == "distance_error_m"
+        c
+        for c in registry.template("insert").postconditions
+        if c.measurement == "distance_error_95_m"
     )
     limits = {}
     for tolerance in (0.10, 0.02):
         tolerances = {"distance_m": tolerance, "tilt_deg": 7.0, "max_slope_deg": 15}
         plan = plan_network(load_layout(one_station(tmp_path, tolerances=tolerances)), registry)
         limits[tolerance] = check.limit_in(plan.settings)
-        assert check.holds({"distance_error_m": 0.05}, plan.settings) is (tolerance == 0.10)
+        assert check.holds({"distance_error_95_m": 0.05}, plan.settings) is (tolerance == 0.10)
     assert limits == {0.10: 0.10, 0.02: 0.02}
     assert check.limit_in({}) == registry.classes["geophone"].properties["distance_tolerance_m"]
 

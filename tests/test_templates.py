@@ -42,7 +42,11 @@ def test_shipped_templates_are_owned_by_their_classes():
         "reseat",
         "withdraw",
     }
-    assert {t.name for t in registry.templates_for(["rover"])} == {"drive_to", "refill_rack"}
+    assert {t.name for t in registry.templates_for(["rover"])} == {
+        "drive_to",
+        "localise",
+        "refill_rack",
+    }
     insert = registry.template("insert")
     assert insert.model_parameters.controller == "impedance_ff"
     assert insert.postconditions[0].limit == 3.0

@@ -50,7 +50,7 @@ parameters:
   - {name: r, type: rover}
   - {name: g, type: geophone}
   - {name: s, type: site}
-preconditions: ["holding(r, g)", "aligned(g)", "at_base(r, s)", "site_free(s)"]
+preconditions: ["holding(r, g)", "aligned(g)", "at_base(r, s)", "site_free(s)", "localised(r)"]
 effects:
   add: ["placed(g, s)"]
   delete: ["site_free(s)"]

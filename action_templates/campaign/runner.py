@@ -111,8 +111,11 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
         header += " signed error mm min, median, max (+ too deep) |"
         rule += "---|"
     if network:
-        header += " distance error m median (max) | true distance error m median (max) |"
-        rule += "---|---|"
+        header += (
+            " distance error m median (max) | true distance error m median (max) "
+            "| truly within tolerance | undetected stations |"
+        )
+        rule += "---|---|---|---|"
     lines = [f"# Campaign: {title}", "", f"{len(rows)} trials.", "", header, rule]
     for group in sorted({_group(r) for r in rows}):
         mine = [r for r in rows if _group(r) == group]
@@ -127,9 +130,12 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
             errors = sorted(float(r["signed_error_mm"]) for r in mine)
             line += f" {errors[0]:+.3f}, {statistics.median(errors):+.3f}, {errors[-1]:+.3f} |"
         if network:
+            within = sum(_truthy(r.get("truly_within", False)) for r in mine)
+            undetected = sum(int(float(r.get("undetected", 0) or 0)) for r in mine)
             line += (
                 f" {_spread([float(r['distance_error_m']) for r in mine])} "
-                f"| {_spread([float(r['true_distance_error_m']) for r in mine])} |"
+                f"| {_spread([float(r['true_distance_error_m']) for r in mine])} "
+                f"| {within} of {len(mine)} | {undetected} |"
             )
         lines.append(line)
     return "\n".join(lines) + "\n"

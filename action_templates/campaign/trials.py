@@ -130,6 +130,15 @@ class NetworkTrial:
             ),
             "distance_error_m": round(max(errors, default=float("nan")), 5),
             "true_distance_error_m": round(max(true_errors, default=float("nan")), 5),
+            "distance_bound_95_m": round(
+                max((s.distance_bound_m or 0.0 for s in stations), default=float("nan")), 5
+            ),
+            "truly_within": all(
+                s.true_distance_error_m is not None
+                and s.true_distance_error_m <= layout.tolerances.distance_m
+                for s in stations
+            ),
+            "undetected": sum(s.undetected for s in stations),
             "attempts": sum(s.attempts for s in stations),
             "ok": run.ok,
         }

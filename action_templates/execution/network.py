@@ -19,6 +19,7 @@ interruption (Ctrl-C).
 
 from __future__ import annotations
 
+import math
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -30,9 +31,10 @@ import numpy as np
 
 from ..errors import PlanningError
 from ..model.logic import State
-from ..network.layout import Layout
+from ..network.layout import Layout, distance
 from ..planning.planner import LANDER, ROVER, NetworkPlan, leg_actions, site_object
 from ..planning.steps import PlannedStep
+from ..robot.localisation import Beacon
 from ..robot.runtime import Robot
 from ..sim.scene import DeploymentScene
 from ..soil.parameters import Soil
@@ -67,6 +69,17 @@ class StationOutcome:
     moved_because: str = ""
     images: list[str] = field(default_factory=list)  # files the station's steps wrote
     deployed_s: float | None = None  # the run's clock when its goal was met, s
+    #: The as-built position's covariance (m², 2 × 2, the rover's estimate when it inserted).
+    covariance: tuple[tuple[float, float], tuple[float, float]] | None = None
+    distance_bound_m: float | None = None  # the 95 % bound on its distance errors, m
+    true_distance_error_m: float | None = None  # the largest true distance error, m
+    tolerance_m: float = float("inf")  # the layout's distance tolerance, m
+
+    @property
+    def undetected(self) -> bool:
+        """Return whether the rover judged the station good while it truly is not."""
+        true_error = self.true_distance_error_m
+        return self.ok and true_error is not None and true_error > self.tolerance_m
 
 
 @dataclass
@@ -82,8 +95,9 @@ class NetworkRun:
 
     @property
     def ok(self) -> bool:
-        """Return whether every station met its checks."""
-        return not self.error and all(s.ok for s in self.stations.values())
+        """Return whether every station met its checks and none was judged good wrongly."""
+        stations = self.stations.values()
+        return not self.error and all(s.ok and not s.undetected for s in stations)
 
 
 def _plant_truth(soil: Soil, seed: int) -> PlantTruth:
@@ -116,7 +130,16 @@ def network_robot(plan: NetworkPlan, registry: Registry, seed: int) -> Robot:
         height_at=lambda x, y: float(terrain.height(x, y)),
         rack_capacity=layout.rack_capacity,
     )
-    robot = Robot(scene, odometry_drift=layout.odometry_drift)
+    beacon = None
+    if layout.beacon is not None:
+        spec = layout.beacon
+        beacon = Beacon(
+            layout.lander,
+            spec.range_sigma_m,
+            math.radians(spec.bearing_sigma_deg),
+            spec.max_range_m,
+        )
+    robot = Robot(scene, odometry_drift=layout.odometry_drift, beacon=beacon)
     scene.set_base_pose(*plan.start_pose)
     return robot
 
@@ -133,6 +156,7 @@ def _stations(plan: NetworkPlan) -> dict[str, StationOutcome]:
             (*placed.site, float(terrain.height(*placed.site))),
             moved_m=placed.moved_m,
             moved_because=placed.reason,
+            tolerance_m=layout.tolerances.distance_m,
         )
     return stations
 
@@ -202,7 +226,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
             continue
         station.attempts = max(station.attempts, 1)
         tried[station.name].append(step)
-        _record(station, result, executor.robot)
+        _record(station, result, executor.robot, plan.layout)
         if result.ok:
             if goals[station.name] <= state and not station.ok:
                 station.ok, station.failure = True, ""
@@ -238,7 +262,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
             station.failure = "not deployed: the plan ended before its goal"
 
 
-def _record(station: StationOutcome, result: StepResult, robot: Robot) -> None:
+def _record(station: StationOutcome, result: StepResult, robot: Robot, layout: Layout) -> None:
     """Keep what a step measured about its station.
 
     Keyed on what was measured, not on template names: a user's template that uses the
@@ -249,11 +273,19 @@ def _record(station: StationOutcome, result: StepResult, robot: Robot) -> None:
     if "tip_x_m" in m and "depth_mm" in m:
         station.as_built_xyz = (m["tip_x_m"], m["tip_y_m"], m["tip_z_m"])
         station.depth_m = m["depth_mm"] / 1000.0
+        c = robot.position_covariance
+        station.covariance = ((float(c[0, 0]), float(c[0, 1])), (float(c[1, 0]), float(c[1, 1])))
+        station.distance_bound_m = m.get("distance_error_95_m")
     if "tilt_deg" in m and "true_tilt_deg" in m:
         station.tilt_deg = m["tilt_deg"]
         station.true_tilt_deg = m["true_tilt_deg"]
     if geophone is not None and station.as_built_xyz is not None:
         station.true_xyz = tuple(float(v) for v in geophone.tip())
+        planned = station.planned_xyz[:2]
+        station.true_distance_error_m = max(
+            abs(distance(station.true_xyz[:2], s.position) - distance(planned, s.position))
+            for s in layout.sources
+        )
     station.images.extend(result.files)
 
 

@@ -1,19 +1,26 @@
 """The as-built report of a deployment: ``report.json`` and ``report.md``.
 
 For each station: the planned position, the site used (moved if the planned one was
-infeasible), the as-built position the rover measured (its odometry and the arm's
-kinematics) and the simulator's truth beside it, the distances to every source (planned,
-as-built, error), the IMU tilt, the depth, the attempts, and why it failed if it did.
+infeasible), the as-built position the rover estimated (odometry fused with its beacon
+sightings, and the arm's kinematics) with its 95 % ellipse, and the simulator's truth beside
+it; the distances to every source (planned, as-built, error, true error), the 95 % bound on
+the distance errors the verdict used, the IMU tilt, the depth, the attempts, and why it
+failed if it did. A station the rover judged good whose true distance error exceeds the
+tolerance is flagged ``undetected``, and the run is then not OK.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..network.layout import distance
+from ..robot.localisation import ellipse_95
 from .network import NetworkRun
 
 
@@ -45,6 +52,15 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
                 "as_built_m": None if built is None else round(built, 4),
                 "error_m": None if built is None else round(built - planned, 4),
                 "true_m": None if true is None else round(true, 4),
+                "true_error_m": None if true is None else round(true - planned, 4),
+            }
+        ellipse = None
+        if station.covariance is not None:
+            major, minor, angle = ellipse_95(np.array(station.covariance))
+            ellipse = {
+                "major_m": round(major, 5),
+                "minor_m": round(minor, 5),
+                "angle_deg": round(math.degrees(angle), 2),
             }
         stations.append(
             {
@@ -69,7 +85,15 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
                 if station.deployed_s is None
                 else (run.start_time + timedelta(seconds=station.deployed_s)).isoformat(),
                 "images": list(station.images),
+                "ellipse_95": ellipse,
+                "distance_bound_95_m": None
+                if station.distance_bound_m is None
+                else round(station.distance_bound_m, 4),
+                "true_distance_error_m": None
+                if station.true_distance_error_m is None
+                else round(station.true_distance_error_m, 4),
                 "ok": station.ok,
+                "undetected": station.undetected,
                 "failure": station.failure,
             }
         )
@@ -123,8 +147,8 @@ def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
         + (f" ({data['error']})" if data["error"] else ""),
         "",
         "| station | soil | as-built x, y, z (m) | true x, y, z (m) | distance errors (m) "
-        "| tilt ° (true) | depth mm | ok |",
-        "|---|---|---|---|---|---|---|---|",
+        "| 95 % bound (true) m | 95 % ellipse mm | tilt ° (true) | depth mm | ok |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in data["stations"]:
         errors = ", ".join(
@@ -138,7 +162,20 @@ def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
         )
         depth = f"{1000 * s['depth_m']:.1f}" if s["depth_m"] is not None else "—"
         verdict = "yes" if s["ok"] else f"no: {s['failure']}"
-        cells = (s["name"], s["soil"], built, true, errors, tilt, depth, verdict)
+        if s["undetected"]:
+            verdict = "**UNDETECTED**: the rover judged it good, its true distance error is not"
+        bound = (
+            f"{s['distance_bound_95_m']:.3f} ({s['true_distance_error_m']:.3f})"
+            if s["distance_bound_95_m"] is not None and s["true_distance_error_m"] is not None
+            else "—"
+        )
+        e = s["ellipse_95"]
+        ellipse = (
+            f"{1000 * e['major_m']:.1f} × {1000 * e['minor_m']:.1f} at {e['angle_deg']:.0f}°"
+            if e
+            else "—"
+        )
+        cells = (s["name"], s["soil"], built, true, errors, bound, ellipse, tilt, depth, verdict)
         lines.append("| " + " | ".join(cells) + " |")
     moved = [s for s in data["stations"] if s["moved_m"] > 0]
     if moved:

@@ -84,6 +84,16 @@ class TerrainSpec:
 
 
 @dataclass(frozen=True)
+class BeaconSpec:
+    """The lander's beacon as the rover's mast measures it: 1 σ in range (m) and bearing
+    (degrees), and how far it is seen (m)."""
+
+    range_sigma_m: float = 0.02
+    bearing_sigma_deg: float = 0.1
+    max_range_m: float = 150.0
+
+
+@dataclass(frozen=True)
 class Tolerances:
     """Distance (m), tilt (degrees) and slope (degrees) limits of a deployment."""
 
@@ -123,6 +133,7 @@ class Layout:
     goal_lines: dict[str, int] = field(default_factory=dict)
     network_code: str = DEFAULT_NETWORK_CODE
     start_time: datetime | None = None  # UTC; None: when the run starts
+    beacon: BeaconSpec | None = field(default_factory=BeaconSpec)  # None: the lander has none
 
     @property
     def gravity_m_s2(self) -> float:
@@ -325,6 +336,7 @@ def layout_from_document(doc: Document) -> Layout:
         origin=_origin(doc),
         network_code=network_code,
         start_time=_start_time(doc),
+        beacon=_beacon(data["lander"]),
         lines={name: doc.line_of(where) for name, where in names.items()},
         station_goals=goals["station_goals"],
         goals=goals["goals"],
@@ -349,6 +361,15 @@ def _origin(doc: Document) -> dict[str, Any] | None:
         )
     lon = math.remainder(float(origin["lon_deg"]), 360.0)
     return {**origin, "body": body, "lon_deg": 180.0 if lon == -180.0 else lon}
+
+
+def _beacon(lander: dict[str, Any]) -> BeaconSpec | None:
+    """Return the lander's beacon: its defaults unless the layout says, none if ``null``."""
+    if "beacon" not in lander:
+        return BeaconSpec()
+    if lander["beacon"] is None:
+        return None
+    return BeaconSpec(**{k: float(v) for k, v in lander["beacon"].items()})
 
 
 def _start_time(doc: Document) -> datetime | None:

@@ -113,6 +113,26 @@ def distance_error(layout: Layout, planned: XY, point: XY) -> float:
     )
 
 
+#: Two-sided 95 % quantile of the normal distribution.
+Z95 = 1.959964
+
+
+def distance_bound_95(layout: Layout, planned: XY, point: XY, covariance: np.ndarray) -> float:
+    """Return the 95 % bound on the largest change of a source distance with the geophone
+    estimated at ``point`` (covariance in m²) instead of at the ``planned`` position:
+    max over sources of |d̂ − d_planned| + 1.96 σ_d, σ_d² = gᵀ P g, g the unit vector from
+    the source to the point (m)."""
+    bounds = []
+    for source in layout.sources:
+        g = np.array(point, dtype=float) - np.array(source.position, dtype=float)
+        norm = float(np.hypot(*g))
+        g = g / norm if norm > 1e-9 else np.array([1.0, 0.0])
+        sigma = math.sqrt(max(float(g @ covariance @ g), 0.0))
+        change = abs(distance(point, source.position) - distance(planned, source.position))
+        bounds.append(change + Z95 * sigma)
+    return max(bounds)
+
+
 #: Steps along the circle about the first source by which a retried site moves, m.
 RETRY_STEPS_M = (0.03, -0.03, 0.06, -0.06, 0.09, -0.09)
 

@@ -29,6 +29,7 @@ from ..network.layout import XY, Layout
 from ..network.sites import (
     PlacedReceiver,
     check_layout,
+    distance_bound_95,
     distance_error,
     place_receiver,
     retry_sites,
@@ -261,6 +262,7 @@ def site_map(layout: Layout, terrain: Terrain, receivers: Sequence[PlacedReceive
         soil_law_at=lambda x, y: law_of(layout.soil_at((x, y)).name),
         alternatives={site_object(r.name): retry_sites(terrain, layout, r) for r in receivers},
         distance_error=lambda site, xy: distance_error(layout, planned[site], xy),
+        distance_bound=lambda site, xy, cov: distance_bound_95(layout, planned[site], xy, cov),
         can_stand=lambda x, y: can_stand(terrain, x, y),
     )
 

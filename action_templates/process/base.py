@@ -131,6 +131,11 @@ def no_distance_error(site: str, xy: XY) -> float:
     return 0.0
 
 
+def no_distance_bound(site: str, xy: XY, covariance: np.ndarray) -> float:
+    """Return 0: a site measured against no sources."""
+    return 0.0
+
+
 @dataclass(frozen=True)
 class SiteMap:
     """What the rover knows of the places it works at, in its believed world.
@@ -138,15 +143,17 @@ class SiteMap:
     ``places`` maps location objects to x, y (m); ``alternatives`` lists, per site, other
     points it may move to within the layout's distance tolerance (nearest first);
     ``distance_error(site, xy)`` is the largest change of a source-receiver distance if the
-    site's geophone stood at ``xy`` (m); ``can_stand(x, y)`` says whether the rover's base
-    may stop there (drivable ground, clear of rocks); ``soil_law_at(x, y)`` is the
-    controller's soil model there.
+    site's geophone stood at ``xy`` (m), ``distance_bound(site, xy, covariance)`` its 95 %
+    bound when ``xy`` is an estimate with that covariance (m²); ``can_stand(x, y)`` says
+    whether the rover's base may stop there (drivable ground, clear of rocks);
+    ``soil_law_at(x, y)`` is the controller's soil model there.
     """
 
     places: Mapping[str, XY]
     soil_law_at: Callable[[float, float], TabulatedForce]
     alternatives: Mapping[str, tuple[XY, ...]] = field(default_factory=dict)
     distance_error: Callable[[str, XY], float] = no_distance_error
+    distance_bound: Callable[[str, XY, np.ndarray], float] = no_distance_bound
     can_stand: Callable[[float, float], bool] = lambda x, y: True
 
 

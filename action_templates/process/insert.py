@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,7 +29,9 @@ class Insert:
 
     The depth is measured from the surface the tip touched (:class:`Touched`, from the step
     that placed it) by the arm's kinematics; ``distance_error_m`` is how far the as-built
-    source-receiver distances then are from the planned ones.
+    source-receiver distances then are from the planned ones as the rover estimates them,
+    ``distance_error_95_m`` that with the estimate's uncertainty at 95 % (the verdict), and
+    ``position_sigma_m`` the estimate's 1 σ along its worst axis.
     """
 
     @dataclass(frozen=True)
@@ -56,6 +59,8 @@ class Insert:
         "tip_y_m",
         "tip_z_m",
         "distance_error_m",
+        "distance_error_95_m",
+        "position_sigma_m",
     )
 
     def __init__(self, parameters: Parameters) -> None:
@@ -119,8 +124,12 @@ class Insert:
                 "tip_x_m": float(tip[0]),
                 "tip_y_m": float(tip[1]),
                 "tip_z_m": float(tip[2]),
-                "distance_error_m": situation.sites.distance_error(
-                    site_name, (float(tip[0]), float(tip[1]))
+                "distance_error_m": situation.sites.distance_error(site_name, (tip[0], tip[1])),
+                "distance_error_95_m": situation.sites.distance_bound(
+                    site_name, (tip[0], tip[1]), robot.position_covariance
+                ),
+                "position_sigma_m": math.sqrt(
+                    float(np.linalg.eigvalsh(robot.position_covariance).max())
                 ),
             },
             f"inserted to {1000 * depth:.1f} mm with {p.controller}",

@@ -8,8 +8,9 @@ truth) and what acts on it (process models, the insertion experiment, tests, ben
   :meth:`Robot.move_joints` moves along a minimum-jerk joint path, both through it. No other
   code steps the simulation.
 * **Belief.** The rover's odometry error is the offset between where it is and where it
-  believes it is (m, world frame). The controllers and process models work in the believed
-  world; the scene holds the truth.
+  believes it is (m, world frame), with the covariance of its position estimate
+  (:mod:`.localisation`: odometry fused with sightings of a beacon on the lander). The
+  controllers and process models work in the believed world; the scene holds the truth.
 * **Perception.** The docking interface's force sensor (tared for the held payload), the
   held geophone's IMU and the spike direction estimated from it, and sightings of a released
   geophone (its pose seen in the believed frame, standing for the rover's cameras).
@@ -44,6 +45,7 @@ from ..control.trajectory import TrapezoidalMove
 from ..sim.camera import render_rgb
 from ..sim.scene import RACK_SLOTS, DeploymentScene
 from .frames import DOWN, FACE, STOW_POSTURE, HeldGeophone
+from .localisation import Beacon, update
 
 Vector = NDArray[np.float64]
 #: Inverse-kinematics answers are shared between targets this close in the rover frame, m.
@@ -68,6 +70,7 @@ class Robot:
         odometry_drift: float = 0.0,
         force_noise_n: float = 0.0,
         noise_seed: int = 0,
+        beacon: Beacon | None = None,
     ) -> None:
         self.scene = scene
         #: Odometry error per metre driven (1 σ per horizontal axis, dimensionless).
@@ -77,6 +80,10 @@ class Robot:
         self._noise = np.random.default_rng(noise_seed)
         #: Where the rover really is minus where its odometry says it is (m, world frame).
         self.odometry_error = np.zeros(3)
+        #: The covariance of the believed horizontal position (m²): known at the start.
+        self.position_covariance = np.zeros((2, 2))
+        #: The beacon the rover can range and sight, if the world has one.
+        self.beacon = beacon
         self.held: HeldGeophone | None = None
         self.joint_controller = JointController()
         self._ik_cache: dict[tuple, Vector | None] = {}
@@ -303,10 +310,33 @@ class Robot:
         driven = math.hypot(x - x0, y - y0)
         drift = self.scene.rng.normal(0.0, self.odometry_drift * driven, 2)
         self.odometry_error += np.array([drift[0], drift[1], 0.0])
+        self.position_covariance = self.position_covariance + (
+            self.odometry_drift * driven
+        ) ** 2 * np.eye(2)
         true = self.to_truth(np.array([x, y, 0.0]))
         self.scene.set_base_pose(float(true[0]), float(true[1]), yaw)
         self.idle(0.1)
         return driven
+
+    def localise(self, samples: int) -> int:
+        """Range and sight the beacon ``samples`` times from where the base truly stands and
+        fuse each into the position estimate (:func:`.localisation.update`); return how many
+        sightings there were (0: no beacon, or out of its range)."""
+        if self.beacon is None:
+            return 0
+        true_xy = np.array(self.scene.base_pose[:2])
+        mean = np.array(self.base_pose[:2])
+        covariance = self.position_covariance
+        seen = 0
+        for _ in range(samples):
+            z = self.beacon.measure(true_xy, self.scene.rng)
+            if z is None:
+                break
+            mean, covariance = update(mean, covariance, z, self.beacon)
+            seen += 1
+        self.odometry_error[:2] = true_xy - mean
+        self.position_covariance = covariance
+        return seen
 
     # -- perception ------------------------------------------------------------------------
     def sensed_force_z(self) -> float:

@@ -9,7 +9,7 @@ parameters:
 preconditions: ["at_base(r, from)", "hand_empty(r)"]
 effects:
   add: ["at_base(r, to)"]
-  delete: ["at_base(r, from)"]
+  delete: ["at_base(r, from)", "localised(r)"]
 process_model:
   model: action_templates.process.drive:DriveTo
   parameters: {reach_m: 0.55}

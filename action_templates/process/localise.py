@@ -1,0 +1,65 @@
+"""``localise``: range and sight the lander's beacon and fuse it into the position estimate.
+
+The rover stands still; its mast measures the beacon ``samples`` times
+(:meth:`~action_templates.robot.runtime.Robot.localise`, an extended Kalman filter on the
+odometry's belief). What it measures: how many sightings it got, whether a beacon the world
+has went unseen (out of range: ``beacon_lost`` 1), the estimate's 1 σ along its worst axis,
+and the distance to the beacon. A world without a beacon leaves the odometry alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import Feasibility, Option, Outcome, Situation
+
+
+class Localise:
+    """Fuse ``samples`` sightings of the beacon into the rover's position estimate."""
+
+    @dataclass(frozen=True)
+    class Parameters:
+        """``samples``: sightings per localisation (each independent, 1 ms apart)."""
+
+        samples: int = 20
+
+        def __post_init__(self) -> None:
+            if not 1 <= self.samples <= 1000:
+                raise ValueError(f"samples must lie in [1, 1000], got {self.samples}")
+
+    MEASURES = ("sightings", "beacon_lost", "position_sigma_m", "beacon_range_m")
+
+    def __init__(self, parameters: Parameters) -> None:
+        self.parameters = parameters
+
+    def feasible(self, situation: Situation) -> Feasibility:
+        """The rover can always look; whether it sees the beacon shows when it does."""
+        return Feasibility.one()
+
+    def execute(self, situation: Situation, option: Option) -> Outcome:
+        """Measure, fuse, and report the estimate's spread."""
+        robot = situation.robot
+        seen = robot.localise(self.parameters.samples)
+        sigma = math.sqrt(float(np.linalg.eigvalsh(robot.position_covariance).max()))
+        beacon = robot.beacon
+        distance = (
+            float(beacon.predict(np.array(robot.base_pose[:2]))[0]) if beacon else float("nan")
+        )
+        if beacon is None:
+            message = "no beacon in this world: odometry alone"
+        elif seen == 0:
+            message = f"the beacon is out of range ({distance:.1f} m > {beacon.max_range_m:g} m)"
+        else:
+            message = f"{seen} sightings of the beacon at {distance:.1f} m: σ {1000 * sigma:.1f} mm"
+        return Outcome(
+            {
+                "sightings": float(seen),
+                "beacon_lost": float(beacon is not None and seen == 0),
+                "position_sigma_m": sigma,
+                "beacon_range_m": distance,
+            },
+            message,
+        )
