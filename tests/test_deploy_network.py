@@ -26,6 +26,11 @@ REPORT_STATION_KEYS = {
     "attempts",
     "ok",
     "failure",
+    "slope_deg",
+    "ellipse_95",
+    "distance_bound_95_m",
+    "true_distance_error_m",
+    "undetected",
 }
 
 
@@ -45,7 +50,8 @@ def test_apollo_deploys_within_tolerance(apollo):
     assert len(report["stations"]) == 3
     for station in report["stations"]:
         assert set(station) >= REPORT_STATION_KEYS
-        assert station["ok"] and station["tilt_deg"] < 7.0
+        assert station["ok"] and not station["undetected"] and station["tilt_deg"] < 7.0
+        assert station["true_distance_error_m"] <= station["distance_bound_95_m"] <= 0.10
         assert abs(station["depth_m"] - 0.09) < 0.003
         for d in station["source_distances"].values():
             assert abs(d["error_m"]) <= 0.10

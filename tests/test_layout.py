@@ -171,7 +171,14 @@ def test_plan_writes_pddl(tmp_path, capsys):
     for action in ("drive_to", "grasp_geophone", "imu_realign", "place", "insert"):
         assert f"(:action {action}" in domain
     assert "(deployed g3 site_G3)" in problem
-    assert "21 steps" in capsys.readouterr().out  # 7 a station, localise among them
+    out = capsys.readouterr().out
+    assert "21 steps" in out  # 7 a station, localise among them
+    layout = load_layout(APOLLO)
+    plan = plan_network(layout, load_registry())
+    g3 = next(r for r in plan.receivers if r.name == "G3")
+    assert (
+        f"G3 -> g3 at (94.00, 0.00) m, slope {float(plan.terrain.slope_deg(*g3.site)):.1f}°" in out
+    )
 
 
 def test_route_drives_around_a_crater(registry, tmp_path):

@@ -76,9 +76,10 @@ def run_plan(args: argparse.Namespace) -> int:
         )
         text = ", ".join(f"{s} {d:.2f} m" for s, d in distances.items())
         moved = f", moved {placed.moved_m:.2f} m ({placed.reason})" if placed.moved_m else ""
+        slope = float(plan.terrain.slope_deg(*placed.site))
         print(
             f"  {placed.name} -> {plan.assignment[placed.name]} at ({placed.site[0]:.2f}, "
-            f"{placed.site[1]:.2f}) m; planned {text}{moved}"
+            f"{placed.site[1]:.2f}) m, slope {slope:.1f}°; planned {text}{moved}"
         )
     total = sum(leg.length_m for leg in plan.legs)
     print(f"route: {' → '.join(['lander', *(leg.end for leg in plan.legs)])} ({total:.1f} m)")

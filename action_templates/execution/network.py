@@ -74,6 +74,7 @@ class StationOutcome:
     distance_bound_m: float | None = None  # the 95 % bound on its distance errors, m
     true_distance_error_m: float | None = None  # the largest true distance error, m
     tolerance_m: float = float("inf")  # the layout's distance tolerance, m
+    slope_deg: float = 0.0  # the ground's slope at the site, degrees
 
     @property
     def undetected(self) -> bool:
@@ -157,6 +158,7 @@ def _stations(plan: NetworkPlan) -> dict[str, StationOutcome]:
             moved_m=placed.moved_m,
             moved_because=placed.reason,
             tolerance_m=layout.tolerances.distance_m,
+            slope_deg=float(terrain.slope_deg(*placed.site)),
         )
     return stations
 

@@ -71,6 +71,7 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
                 "site_xyz": _round(station.site_xyz),
                 "moved_m": round(station.moved_m, 4),
                 "moved_because": station.moved_because,
+                "slope_deg": round(station.slope_deg, 2),
                 "as_built_xyz": _round(station.as_built_xyz),
                 "true_xyz": _round(station.true_xyz),
                 "source_distances": distances,
@@ -146,9 +147,10 @@ def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
         f"tilt {data['tolerances']['tilt_deg']}°. Result: **{'OK' if data['ok'] else 'FAILED'}**"
         + (f" ({data['error']})" if data["error"] else ""),
         "",
-        "| station | soil | as-built x, y, z (m) | true x, y, z (m) | distance errors (m) "
-        "| 95 % bound (true) m | 95 % ellipse mm | tilt ° (true) | depth mm | ok |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| station | soil | slope ° | as-built x, y, z (m) | true x, y, z (m) "
+        "| distance errors (m) | 95 % bound (true) m | 95 % ellipse mm | tilt ° (true) "
+        "| depth mm | ok |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for s in data["stations"]:
         errors = ", ".join(
@@ -175,7 +177,9 @@ def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
             if e
             else "—"
         )
-        cells = (s["name"], s["soil"], built, true, errors, bound, ellipse, tilt, depth, verdict)
+        slope = f"{s['slope_deg']:.1f}"
+        cells = (s["name"], s["soil"], slope, built, true, errors, bound, ellipse, tilt, depth)
+        cells += (verdict,)
         lines.append("| " + " | ".join(cells) + " |")
     moved = [s for s in data["stations"] if s["moved_m"] > 0]
     if moved:
