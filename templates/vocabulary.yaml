@@ -12,7 +12,7 @@ predicates:
   in_rack: [geophone, rover]     # the geophone sits in the rover's rack
   hand_empty: [rover]            # the end effector holds nothing
   holding: [rover, geophone]     # the end effector holds the geophone
-  aligned: [geophone]            # the held geophone's spike is along the surface normal
+  aligned: [geophone]            # the held spike is vertical (along gravity), on a slope too
   placed: [geophone, site]       # the spike tip rests on the surface at the site
   inserted: [geophone, site]     # the spike is fully in the soil, still held
   deployed: [geophone, site]     # released, standing within the tilt limit

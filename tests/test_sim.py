@@ -221,3 +221,32 @@ def test_a_planted_spike_overturns_past_the_two_sided_short_pile_capacity(clay):
             robot.close()
     assert tilts[0.6][-1] < 5.0 and tilts[0.6][-1] - tilts[0.6][-6] < 0.2  # it stands
     assert tilts[1.3][-1] > 20.0  # it goes over
+
+
+def test_on_a_sloped_site_the_surface_is_the_terrains_plane(clay):
+    """A 10° slope rising to the east: the plant takes the terrain's plane at the site, so a
+    vertical spike with its tip 90 mm below that plane is 90 mm deep (not the depth below a
+    level surface through the tip's start), and it stands there, held by the soil."""
+    import math
+
+    from action_templates.sim.scene import DeploymentScene
+
+    truth, _ = clay
+    rise = math.tan(math.radians(10.0))
+    scene = DeploymentScene(9.80665, lambda x, y: truth, [], height_at=lambda x, y: rise * x)
+    try:
+        tip = np.array([0.55, 0.0, rise * 0.55 - 0.09])
+        housing = tip - np.array([0.0, 0.0, GeophoneGeometry().spike_tip_z])
+        geophone = scene.add_geophone("g", housing, np.array([0.0, 0.0, 0.0, 1.0]))
+        plant = scene.start_soil("g")
+        plant.state.hole_depth_m = 0.09
+        assert plant.surface_gradient == pytest.approx([rise, 0.0], abs=1e-9)
+        assert plant.depth_m == pytest.approx(0.09, abs=1e-6)
+        assert plant.surface_at(0.65, 0.0) == pytest.approx(rise * 0.65)
+        for _ in range(1000):
+            q, dq = scene.arm.joint_state()
+            scene.step(scene.arm.bias_torque(q, dq))
+        assert geophone.tilt_deg() < 1.0
+        assert plant.depth_m == pytest.approx(0.09, abs=0.002)
+    finally:
+        scene.close()

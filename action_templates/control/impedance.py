@@ -19,7 +19,7 @@ meeting a rock 10 mm off the line is pushed with 10 N, not the hundreds of newto
 position-controlled arm — yet stiff enough that the arm's own errors stay at a millimetre;
 it lies inside the range Cartesian impedance controllers of light-weight arms are run at
 for contact tasks (a few hundred to a few thousand N/m). 50 N·m/rad rotational stiffness
-keeps the spike within a fraction of a degree of the surface normal against the lateral
+keeps the spike within a fraction of a degree of its target axis against the lateral
 soil forces. Damping ratio 0.7 on every mode. None of these is tuned per soil.
 """
 

@@ -42,6 +42,10 @@ HAND_GRASP_TILT_SIGMA_DEG = 2.0
 GROUND_PATCH_SIZE_M, GROUND_PATCH_RESOLUTION_M, GROUND_PATCH_REUSE_M = 3.0, 0.05, 0.5
 
 
+#: Half the span over which a site's surface plane is taken from the terrain, m.
+SLOPE_STEP_M = 0.05
+
+
 class DeploymentScene:
     """The simulated rover, arm, rack, geophones and soil: the world's truth."""
 
@@ -217,11 +221,18 @@ class DeploymentScene:
             geophone.kick(np.asarray(kick_nms, dtype=float), self.world.timestep_s)
 
     def start_soil(self, name: str, plant_config: PlantConfig | None = None) -> SoilPlant:
-        """Let the soil act on geophone ``name`` from now on, with the truth at its site."""
+        """Let the soil act on geophone ``name`` from now on, with the truth at its site and
+        the surface the terrain's plane there."""
         geophone = self.geophones[name]
-        tip = geophone.tip()
-        surface = self.height_at(tip[0], tip[1])
-        plant = SoilPlant(geophone, self.truth_at(tip[0], tip[1]), surface, plant_config)
+        x, y, _ = geophone.tip()
+        step = SLOPE_STEP_M  # the terrain's local plane, by central differences
+        gradient = (
+            (self.height_at(x + step, y) - self.height_at(x - step, y)) / (2 * step),
+            (self.height_at(x, y + step) - self.height_at(x, y - step)) / (2 * step),
+        )
+        plant = SoilPlant(
+            geophone, self.truth_at(x, y), self.height_at(x, y), plant_config, gradient
+        )
         self.plants[name] = plant
         return plant
 

@@ -36,6 +36,10 @@ truth model:
   spike is pushed round the rock or breaks it loose.
 * **The housing.** A spike pushed (or sinking under the geophone's weight) past its own
   length brings the housing onto the surface, a stiff elastic contact.
+* **A sloped site.** The surface is the terrain's local plane at the site, z = z₀ + g·(p − p₀)
+  (g the height gradient): depths are vertical, below that plane at the tip, and the spike's
+  axis crosses the plane where it meets it. The layers' reactions are not told which side
+  is downhill (a simplification: on the downhill side a real slope holds less).
 
 The truth law is the plant's own (:class:`PlantTruth`); it differs from any model a
 controller uses by a seeded mismatch and the plant never reads the controller's model.
@@ -99,10 +103,14 @@ class SoilPlant:
         truth: PlantTruth,
         surface_z: float,
         config: PlantConfig | None = None,
+        surface_gradient: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         self.geophone = geophone
         self.truth = truth
         self.surface_z = surface_z
+        #: The surface's height gradient (dz/dx, dz/dy) and the point it is taken about.
+        self.surface_gradient = np.array(surface_gradient, dtype=float)
+        self._surface_origin = np.array(geophone.tip()[:2], dtype=float)
         self.config = config or PlantConfig()
         self.state = PlantState(rocks_holding=[True] * len(truth.rocks))
         m = geophone.mass_kg
@@ -130,17 +138,23 @@ class SoilPlant:
         # stability limit for a 1 ms step.
         self._spin_damping = 0.2 * geophone.axial_inertia_kgm2 / 1e-3
 
+    def surface_at(self, x: float, y: float) -> float:
+        """Return the surface's height at a point (m): the site's plane."""
+        offset = np.array([x, y]) - self._surface_origin
+        return self.surface_z + float(self.surface_gradient @ offset)
+
     @property
     def depth_m(self) -> float:
-        """Return the tip's depth below the surface (m, positive into the soil)."""
-        return self.surface_z - float(self.geophone.tip()[2])
+        """Return the tip's depth below the surface (m, vertical, positive into the soil)."""
+        tip = self.geophone.tip()
+        return self.surface_at(tip[0], tip[1]) - float(tip[2])
 
     def step(self) -> None:
         """Compute the soil's action on the spike now and apply it for the next step."""
         geophone, state, cfg = self.geophone, self.state, self.config
         position, axis = geophone.frame()  # one pose query a step
         tip = position + geophone.geometry.spike_tip_z * axis
-        depth = self.surface_z - float(tip[2])
+        depth = self.surface_at(tip[0], tip[1]) - float(tip[2])
         state.depth_m = depth
         if depth <= 0.0:
             state.vertical_force_n = state.housing_force_n = 0.0
@@ -175,7 +189,8 @@ class SoilPlant:
 
         # Lateral and rocking: the layers the spike has reached push its axis back towards
         # the hole's centre line, beyond their gaps, at most with Broms' reaction.
-        crossing = tip + axis * (depth / max(axis[2], 1e-3))
+        rise = axis[2] - float(self.surface_gradient @ axis[:2])  # the plane along the axis
+        crossing = tip + axis * (depth / max(rise, 1e-3))
         if state.entry_point is None:
             state.entry_point = crossing.copy()
             state.entry_axis = axis.copy()
@@ -241,7 +256,8 @@ class SoilPlant:
             return
         centres = np.empty_like(self._rock_offsets)
         centres[:, :2] = state.entry_point[:2] + self._rock_offsets[:, :2]
-        centres[:, 2] = self.surface_z - self._rock_offsets[:, 2]
+        heights = self.surface_z + (centres[:, :2] - self._surface_origin) @ self.surface_gradient
+        centres[:, 2] = heights - self._rock_offsets[:, 2]
         relative = centres - tip
         along = relative @ axis
         radial = relative - along[:, None] * axis

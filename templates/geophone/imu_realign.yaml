@@ -1,7 +1,7 @@
 kind: action_template
 name: imu_realign
 object: geophone
-description: Hold the geophone over the site, read its IMU and turn the spike onto the surface normal.
+description: Hold the geophone over the site, read its IMU and turn the spike to the vertical (along gravity, as a geophone must stand, on a slope too).
 parameters:
   - {name: r, type: rover}
   - {name: g, type: geophone}
