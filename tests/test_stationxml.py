@@ -10,10 +10,11 @@ import yaml
 
 from action_templates.errors import InputError
 from action_templates.execution.network import NetworkRun, _stations
-from action_templates.execution.stationxml import GeophoneSensor, write_stationxml
+from action_templates.execution.stationxml import write_stationxml
 from action_templates.network.layout import load_layout
 from action_templates.paths import WORLDS_DIR
 from action_templates.planning.planner import plan_network
+from action_templates.survey.sensor import GeophoneSensor
 from action_templates.templates.registry import load_registry
 
 

@@ -11,12 +11,13 @@ from ..errors import InputError
 from ..execution.events import StepFinished
 from ..execution.network import deploy_network
 from ..execution.report import write_report
-from ..execution.stationxml import GeophoneSensor, require_obspy, write_stationxml
+from ..execution.stationxml import require_obspy, write_stationxml
 from ..network.layout import load_layout
 from ..planning.pddl import write_pddl
 from ..planning.planner import plan_network
 from ..plots import plot_network_map
 from ..recording.rerun_recorder import RerunRecorder
+from ..survey.sensor import GeophoneSensor
 from ..templates.registry import load_registry
 from .templates import add_templates_option
 

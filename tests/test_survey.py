@@ -1,0 +1,85 @@
+"""The seismic self-survey: refraction times by hand, picks on the model's travel times,
+the inversion's layer and offsets within their uncertainty, and the coupling flag."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from action_templates.survey.refraction import TwoLayer
+from action_templates.survey.run import Receiver, SurveyPlan, self_survey, shots_along_line
+from action_templates.survey.sensor import GeophoneSensor
+from action_templates.templates.registry import load_registry
+
+pytest.importorskip("obspy")
+SENSOR = GeophoneSensor.from_properties(load_registry().classes["geophone"].properties)
+APOLLO = TwoLayer(104.0, 299.0, 8.5)
+
+
+def test_two_layer_times_by_hand():
+    """Watkins and Kovach's Apollo 14 layer: the head wave's intercept 2 h √(1/v₁² − 1/v₂²),
+    and the crossover 2 h √((v₂ + v₁)/(v₂ − v₁)) ≈ 24 m, where both arrive together."""
+    assert APOLLO.intercept_s == pytest.approx(2 * 8.5 * math.sqrt(1 / 104**2 - 1 / 299**2))
+    assert APOLLO.crossover_m == pytest.approx(24.4, abs=0.1)
+    x = APOLLO.crossover_m
+    assert float(APOLLO.direct_s(x)) == pytest.approx(float(APOLLO.head_s(x)))
+    assert float(APOLLO.first_arrival_s(10.0)) == pytest.approx(10.0 / 104.0)
+    assert float(APOLLO.first_arrival_s(90.0)) == pytest.approx(90 / 299 + APOLLO.intercept_s)
+    assert math.isnan(float(APOLLO.head_s(APOLLO.critical_m - 0.1)))
+
+
+def test_shots_go_along_the_line_every_spacing():
+    shots = shots_along_line([(0.0, 0.0)], [(3.0, 0.0), (94.0, 0.0)], 5.0)
+    assert shots[0] == (0.0, 0.0) and len(shots) == 1 + 18
+    assert shots[1] == pytest.approx((5.0, 0.0)) and shots[-1] == pytest.approx((90.0, 0.0))
+    assert shots_along_line([(0.0, 0.0)], [(94.0, 0.0)], 0.0) == ((0.0, 0.0),)
+
+
+def _line(depth_g2: float = 0.09, seed: int = 3):
+    rng = np.random.default_rng(seed)
+    covariance = np.diag([0.01**2, 0.04**2])
+    truth = {"G1": (3.0, 0.004), "G2": (49.0, -0.01), "G3": (94.02, 0.03)}
+    receivers = []
+    for name, xy in truth.items():
+        estimate = tuple(np.array(xy) + rng.multivariate_normal(np.zeros(2), covariance))
+        depth = depth_g2 if name == "G2" else 0.09
+        receivers.append(Receiver(name, xy, estimate, covariance, depth, 0.2))
+    shots = shots_along_line([(0.0, 0.0)], list(truth.values()), 5.0)
+    return receivers, self_survey(SurveyPlan(APOLLO, shots), receivers, SENSOR, rng)
+
+
+def test_picks_fall_on_the_models_travel_times_within_a_sample():
+    receivers, result = _line()
+    sample = 1.0 / SENSOR.sample_rate_hz
+    assert len(result.picks) >= 0.9 * len(result.plan.shots) * len(receivers)
+    true_xy = {r.name: r.true_xy for r in receivers}
+    for p in result.picks:
+        x = math.dist(true_xy[p.receiver], result.plan.shots[p.shot])
+        assert abs(p.time_s - float(APOLLO.first_arrival_s(x))) <= sample + 1e-9
+
+
+def test_the_inversion_finds_the_layer_and_offsets_within_their_uncertainty():
+    receivers, result = _line()
+    fit = result.fit
+    for value, truth, sigma in zip(
+        (fit.layer.v1_m_s, fit.layer.v2_m_s, fit.layer.thickness_m),
+        (104.0, 299.0, 8.5),
+        fit.layer_sigma,
+        strict=True,
+    ):
+        assert abs(value - truth) <= 3 * sigma and sigma < 0.1 * truth
+    for r in receivers:
+        distance, sigma = fit.offset(r.name, (0.0, 0.0))
+        assert abs(distance - math.hypot(*r.true_xy)) <= 3 * sigma
+    assert fit.rms_s < 2.0 / SENSOR.sample_rate_hz
+
+
+def test_a_half_inserted_geophone_is_found_by_its_amplitudes():
+    """G2 pushed in only 45 mm couples a quarter as well: the survey's amplitude estimate
+    says so and flags it; the fully inserted ones estimate near 1."""
+    _, result = _line(depth_g2=0.045)
+    assert result.poorly_coupled == ["G2"]
+    assert result.coupling["G2"] == pytest.approx(result.true_coupling["G2"], rel=0.2)
+    assert result.coupling["G1"] == pytest.approx(1.0, rel=0.2)
