@@ -38,7 +38,7 @@ REPORT_STATION_KEYS = {
 def apollo(tmp_path_factory) -> tuple[int, Path]:
     out = tmp_path_factory.mktemp("apollo")
     args = ["deploy-network", str(WORLDS_DIR / "apollo14_ase.yaml"), "--out", str(out)]
-    code = main([*args, "--stationxml", str(out / "apollo14.xml")])
+    code = main([*args, "--stationxml", str(out / "apollo14.xml"), "--waveforms", str(out / "w")])
     return code, out
 
 
@@ -346,3 +346,41 @@ def test_stationxml_validates_and_its_response_restores_ground_velocity(apollo):
     assert local_to_geographic(0.0, 0.0, 0.0, {"lat_deg": 0.0, "lon_deg": 226.2})[1] == (
         pytest.approx(-133.8)
     )
+
+
+def test_the_self_survey_writes_miniseed_on_the_models_travel_times(apollo):
+    """After the deployment the thumper fires along the line: every shot's miniSEED reads
+    back in ObsPy with the StationXML's codes, its first arrivals (ObsPy's pickers on the
+    read data) fall on the layered model's travel times from the true positions within a
+    sample, and the survey's offsets hold the truth within their 2 σ."""
+    obspy = pytest.importorskip("obspy")
+    from action_templates.survey.refraction import TwoLayer
+    from action_templates.survey.run import shots_along_line
+    from action_templates.survey.sensor import GeophoneSensor
+    from action_templates.survey.waveforms import ShotSettings, pick
+    from action_templates.templates.registry import load_registry
+
+    _, out = apollo
+    report = json.loads((out / "report.json").read_text())
+    survey = report["survey"]
+    true_xy = {s["name"]: s["true_xyz"][:2] for s in report["stations"]}
+    shots = shots_along_line([(0.0, 0.0)], list(true_xy.values()), 5.0)
+    assert survey["shots"] == len(shots) == 19 and survey["missed"] == 0
+    files = sorted((out / "w").glob("shot_*.mseed"))
+    assert len(files) == len(shots)
+    sensor = GeophoneSensor.from_properties(load_registry().classes["geophone"].properties)
+    layer, settings = TwoLayer(104.0, 299.0, 8.5), ShotSettings()
+    inventory = obspy.read_inventory(str(out / "apollo14.xml"))
+    for k in (0, 9, 18):
+        stream = obspy.read(str(files[k]))
+        assert {tr.id for tr in stream} == {f"XX.G{i}.00.DPZ" for i in (1, 2, 3)}
+        for trace in stream:
+            found = pick(trace.data, sensor, settings)
+            x = math.dist(true_xy[trace.stats.station], shots[k])
+            assert abs(found.time_s - float(layer.first_arrival_s(x))) <= 1 / 500 + 1e-9
+            trace.remove_response(inventory=inventory, output="VEL")  # the response applies
+    for name, station in survey["stations"].items():
+        d = station["offsets"]["thumper_start"]
+        assert abs(d["survey_m"] - d["true_m"]) <= 2 * d["survey_sigma_m"] + 1e-4, name
+        assert not station["poorly_coupled"]
+    assert abs(survey["layer"]["v1_m_s"]["value"] - 104.0) <= 3 * survey["layer"]["v1_m_s"]["sigma"]

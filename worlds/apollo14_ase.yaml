@@ -20,3 +20,7 @@ tolerances: {distance_m: 0.10, tilt_deg: 7.0, max_slope_deg: 15}
 controller: impedance_ff
 end_effector: docking
 origin: {lat_deg: -3.6453, lon_deg: -17.4714, elevation_m: 0, body: moon}
+# After the deployment the thumper fires at the source and every 5 m along the line (as
+# Apollo 16's did, NSSDC); the regolith is the Apollo 14 ASE's own result, the default for
+# the Moon (Watkins and Kovach, Science 175, 1244, 1972).
+survey: {shot_spacing_m: 5}

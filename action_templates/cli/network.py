@@ -11,7 +11,8 @@ from ..errors import InputError
 from ..execution.events import StepFinished
 from ..execution.network import deploy_network
 from ..execution.report import write_report
-from ..execution.stationxml import require_obspy, write_stationxml
+from ..execution.self_survey import survey_network, write_miniseed
+from ..execution.stationxml import obspy_available, require_obspy, write_stationxml
 from ..network.layout import load_layout
 from ..planning.pddl import write_pddl
 from ..planning.planner import plan_network
@@ -46,9 +47,11 @@ def register(commands: argparse._SubParsersAction) -> None:
             "Plan the layout's deployment, run it on the PyBullet rover (the arm's dynamics "
             "simulated, the base moved along the planned route kinematically), verify every "
             "step by sensing, and write DIR/report.json, DIR/report.md, DIR/map.png and "
-            "DIR/recording.rrd (open it with 'rerun DIR/recording.rrd'). Exit 0 when every "
-            "station meets its checks, 1 when some failed, 2 for a bad file, 3 for a layout "
-            "that cannot be deployed."
+            "DIR/recording.rrd (open it with 'rerun DIR/recording.rrd'). With a survey in the "
+            "layout (and ObsPy), the sources then fire and the report adds the seismic "
+            "self-survey. Exit 0 when every station meets its checks, 1 when some failed or "
+            "was judged good wrongly, 2 for a bad file, 3 for a layout that cannot be "
+            "deployed."
         ),
     )
     deploy.add_argument("layout", type=Path, metavar="LAYOUT.yaml")
@@ -60,6 +63,13 @@ def register(commands: argparse._SubParsersAction) -> None:
         type=Path,
         metavar="FILE",
         help="also write the as-built network as StationXML (needs the 'seismo' extra)",
+    )
+    deploy.add_argument(
+        "--waveforms",
+        type=Path,
+        metavar="DIR",
+        help="write the self-survey's shots as miniSEED, DIR/shot_KK.mseed (needs the layout's "
+        "survey and the 'seismo' extra)",
     )
     add_templates_option(deploy)
     deploy.set_defaults(run=run_deploy_network)
@@ -125,15 +135,22 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     """Plan, deploy, report; a bug stops the run after the report of what it reached."""
     layout = load_layout(args.layout)
     registry = load_registry(args.templates)
+    # Everything StationXML and the survey need is checked before any simulation.
+    if args.stationxml and layout.origin is None:
+        raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")
+    if args.waveforms and layout.survey is None:
+        raise InputError(layout.path, None, "survey", "--waveforms needs a survey in the layout")
     sensor = None
-    if args.stationxml:  # everything StationXML needs, checked before any simulation
-        if layout.origin is None:
-            raise InputError(
-                layout.path, None, "origin", "--stationxml needs an origin in the layout"
-            )
+    surveying = layout.survey is not None and obspy_available()
+    if args.stationxml or args.waveforms or surveying:
         geophone = registry.classes["geophone"]
         sensor = GeophoneSensor.from_properties(geophone.properties, str(geophone.path))
+    if args.stationxml or args.waveforms:
         require_obspy()
+    if layout.survey is not None and not surveying:
+        print(
+            "warning: no self-survey: it needs ObsPy (pip install -e '.[seismo]')", file=sys.stderr
+        )
     plan = plan_network(layout, registry)
     out = args.out or Path("out") / layout.name
     out.mkdir(parents=True, exist_ok=True)
@@ -148,12 +165,17 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     except BaseException as exc:  # a bug or Ctrl-C: write what the run reached, then stop
         run = getattr(exc, "partial_run", None)
         if run is not None:
-            _write_outputs(run, out, None, None)
+            _write_outputs(run, out, None, None, None)
         raise
     finally:
         if recorder is not None:
             recorder.close()
-    written = _write_outputs(run, out, args.stationxml, sensor)
+    survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
+    written = _write_outputs(run, out, args.stationxml, sensor, survey)
+    if survey is not None and args.waveforms:
+        written += write_miniseed(survey, run, sensor, args.waveforms)
+    if survey is not None and survey.poorly_coupled:
+        print("poorly coupled by the survey's amplitudes: " + ", ".join(survey.poorly_coupled))
     for station in run.stations.values():
         verdict = "ok" if station.ok else f"FAILED ({station.failure})"
         tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.2f}°"
@@ -166,10 +188,10 @@ def run_deploy_network(args: argparse.Namespace) -> int:
 
 
 def _write_outputs(
-    run, out: Path, stationxml: Path | None, sensor: GeophoneSensor | None
+    run, out: Path, stationxml: Path | None, sensor: GeophoneSensor | None, survey
 ) -> list[Path]:
     """Write the report, the map and (if asked) StationXML; return the paths."""
-    json_path, md_path = write_report(run, out)
+    json_path, md_path = write_report(run, out, survey)
     plot_network_map(run, out / "map.png")
     written = [json_path, md_path, out / "map.png"]
     if stationxml and sensor is not None:

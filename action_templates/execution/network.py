@@ -62,6 +62,7 @@ class StationOutcome:
     tilt_deg: float | None = None
     true_tilt_deg: float | None = None
     depth_m: float | None = None
+    true_depth_m: float | None = None  # the simulator's
     attempts: int = 0
     ok: bool = False
     failure: str = ""
@@ -275,6 +276,7 @@ def _record(station: StationOutcome, result: StepResult, robot: Robot, layout: L
     if "tip_x_m" in m and "depth_mm" in m:
         station.as_built_xyz = (m["tip_x_m"], m["tip_y_m"], m["tip_z_m"])
         station.depth_m = m["depth_mm"] / 1000.0
+        station.true_depth_m = m.get("true_depth_mm", m["depth_mm"]) / 1000.0
         c = robot.position_covariance
         station.covariance = ((float(c[0, 0]), float(c[0, 1])), (float(c[1, 0]), float(c[1, 1])))
         station.distance_bound_m = m.get("distance_error_95_m")

@@ -20,7 +20,9 @@ from typing import Any
 import numpy as np
 
 from ..network.layout import distance
+from ..network.sites import distance_sigma
 from ..robot.localisation import ellipse_95
+from ..survey.run import SurveyResult
 from .network import NetworkRun
 
 
@@ -28,7 +30,61 @@ def _round(values, digits: int = 4):
     return None if values is None else [round(float(v), digits) for v in values]
 
 
-def report_dict(run: NetworkRun) -> dict[str, Any]:
+def survey_dict(result: SurveyResult, run: NetworkRun) -> dict[str, Any]:
+    """Return the self-survey as plain data: the fitted layer, and per station its surveyed
+    distances to the sources beside the rover's estimate and the truth (1 σ each), and its
+    coupling."""
+    fit = result.fit
+    layout = run.plan.layout
+    stations = {}
+    for name, station in run.stations.items():
+        if fit is None or name not in fit.positions:
+            continue
+        offsets = {}
+        for source in layout.sources:
+            surveyed, sigma = fit.offset(name, source.position)
+            rover = distance(station.as_built_xyz[:2], source.position)
+            rover_sigma = distance_sigma(
+                station.as_built_xyz[:2], source.position, station.covariance
+            )
+            offsets[source.name] = {
+                "survey_m": round(surveyed, 4),
+                "survey_sigma_m": round(sigma, 4),
+                "rover_m": round(rover, 4),
+                "rover_sigma_m": round(rover_sigma, 4),
+                "true_m": round(distance(station.true_xyz[:2], source.position), 4),
+            }
+        stations[name] = {
+            "offsets": offsets,
+            "coupling": round(result.coupling[name], 3),
+            "true_coupling": round(result.true_coupling[name], 3),
+            "poorly_coupled": name in result.poorly_coupled,
+        }
+    layer = None
+    if fit is not None:
+        values = (fit.layer.v1_m_s, fit.layer.v2_m_s, fit.layer.thickness_m)
+        keys = ("v1_m_s", "v2_m_s", "thickness_m")
+        layer = {
+            key: {"value": round(float(v), 3), "sigma": round(float(e), 3)}
+            for key, v, e in zip(keys, values, fit.layer_sigma, strict=True)
+        }
+    truth = result.plan.truth
+    return {
+        "shots": len(result.plan.shots),
+        "picks": len(result.picks),
+        "missed": result.missed,
+        "rms_ms": None if fit is None else round(1000 * fit.rms_s, 3),
+        "layer": layer,
+        "true_layer": {
+            "v1_m_s": truth.v1_m_s,
+            "v2_m_s": truth.v2_m_s,
+            "thickness_m": truth.thickness_m,
+        },
+        "stations": stations,
+    }
+
+
+def report_dict(run: NetworkRun, survey: SurveyResult | None = None) -> dict[str, Any]:
     """Return the report as plain data."""
     layout = run.plan.layout
     codes = {r.name: r.code or r.name for r in layout.receivers}
@@ -116,6 +172,7 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
         "error": run.error,
         "stations": stations,
         "route_m": round(sum(leg.length_m for leg in run.plan.legs), 2),
+        "survey": None if survey is None else survey_dict(survey, run),
         "plan": [
             {
                 "step": step.index + 1,
@@ -132,10 +189,12 @@ def report_dict(run: NetworkRun) -> dict[str, Any]:
     }
 
 
-def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
+def write_report(
+    run: NetworkRun, out: Path, survey: SurveyResult | None = None
+) -> tuple[Path, Path]:
     """Write ``report.json`` and ``report.md`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    data = report_dict(run)
+    data = report_dict(run, survey)
     json_path = out / "report.json"
     json_path.write_text(json.dumps(data, indent=1), encoding="utf-8")
     lines = [
@@ -186,6 +245,43 @@ def write_report(run: NetworkRun, out: Path) -> tuple[Path, Path]:
         lines += ["", "Moved sites:"]
         lines += [f"- {s['name']}: {s['moved_m']:.2f} m ({s['moved_because']})" for s in moved]
     lines += ["", f"Route: {data['route_m']} m. Steps run: {len(data['plan'])}."]
+    if data["survey"] is not None:
+        lines += _survey_lines(data["survey"])
     md_path = out / "report.md"
     md_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return json_path, md_path
+
+
+def _survey_lines(survey: dict[str, Any]) -> list[str]:
+    """Return the report's self-survey section (Markdown)."""
+    lines = [
+        "",
+        "## Seismic self-survey",
+        "",
+        f"{survey['shots']} shots, {survey['picks']} first arrivals picked "
+        f"({survey['missed']} records without), residual RMS {survey['rms_ms']} ms.",
+    ]
+    if survey["layer"] is not None:
+        layer, truth = survey["layer"], survey["true_layer"]
+        lines.append(
+            "Regolith: "
+            + ", ".join(
+                f"{key} {layer[key]['value']:g} ± {layer[key]['sigma']:g} (true {truth[key]:g})"
+                for key in ("v1_m_s", "v2_m_s", "thickness_m")
+            )
+            + "."
+        )
+    lines += [
+        "",
+        "| station | source | surveyed m (± 2σ) | rover m (± 2σ) | true m | coupling (true) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, station in survey["stations"].items():
+        flag = " **poorly coupled**" if station["poorly_coupled"] else ""
+        for source, d in station["offsets"].items():
+            lines.append(
+                f"| {name} | {source} | {d['survey_m']:.3f} ± {2 * d['survey_sigma_m']:.3f} "
+                f"| {d['rover_m']:.3f} ± {2 * d['rover_sigma_m']:.3f} | {d['true_m']:.3f} "
+                f"| {station['coupling']:.2f} ({station['true_coupling']:.2f}){flag} |"
+            )
+    return lines

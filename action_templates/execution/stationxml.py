@@ -22,6 +22,7 @@ comments.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from datetime import timedelta
 from pathlib import Path
@@ -51,12 +52,15 @@ def local_to_geographic(
     return lat, normalised_longitude(lon), origin.get("elevation_m", 0.0) + z_m
 
 
+def obspy_available() -> bool:
+    """Return whether ObsPy (the ``seismo`` extra) is installed."""
+    return importlib.util.find_spec("obspy") is not None
+
+
 def require_obspy() -> None:
     """Raise a one-line error if ObsPy (the ``seismo`` extra) is not installed."""
-    try:
-        import obspy  # noqa: F401
-    except ImportError:
-        raise ExecutionError("StationXML needs ObsPy: pip install -e '.[seismo]'") from None
+    if not obspy_available():
+        raise ExecutionError("StationXML and miniSEED need ObsPy: pip install -e '.[seismo]'")
 
 
 def _response(sensor: GeophoneSensor):

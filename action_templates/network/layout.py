@@ -94,6 +94,26 @@ class BeaconSpec:
 
 
 @dataclass(frozen=True)
+class SurveySpec:
+    """The self-survey after the deployment: extra shots every ``shot_spacing_m`` along the
+    line (0: the sources only), the regolith's two layers (m/s, m) and the thumper
+    (dominant frequency Hz, direct-wave velocity at 1 m in m/s, noise m/s RMS)."""
+
+    shot_spacing_m: float = 0.0
+    v1_m_s: float = 104.0
+    v2_m_s: float = 299.0
+    thickness_m: float = 8.5
+    wavelet_hz: float = 25.0
+    amplitude_m_s: float = 1.0e-3
+    noise_m_s: float = 2.0e-7
+
+
+#: The regolith a survey assumes where the layout gives none: the Apollo 14 Active Seismic
+#: Experiment's (Watkins and Kovach, Science 175, 1244, 1972), for the Moon only.
+DEFAULT_REGOLITH = {"moon": {"v1_m_s": 104.0, "v2_m_s": 299.0, "thickness_m": 8.5}}
+
+
+@dataclass(frozen=True)
 class Tolerances:
     """Distance (m), tilt (degrees) and slope (degrees) limits of a deployment."""
 
@@ -134,6 +154,7 @@ class Layout:
     network_code: str = DEFAULT_NETWORK_CODE
     start_time: datetime | None = None  # UTC; None: when the run starts
     beacon: BeaconSpec | None = field(default_factory=BeaconSpec)  # None: the lander has none
+    survey: SurveySpec | None = None  # None: no self-survey after the deployment
 
     @property
     def gravity_m_s2(self) -> float:
@@ -337,6 +358,7 @@ def layout_from_document(doc: Document) -> Layout:
         network_code=network_code,
         start_time=_start_time(doc),
         beacon=_beacon(data["lander"]),
+        survey=_survey(doc),
         lines={name: doc.line_of(where) for name, where in names.items()},
         station_goals=goals["station_goals"],
         goals=goals["goals"],
@@ -370,6 +392,25 @@ def _beacon(lander: dict[str, Any]) -> BeaconSpec | None:
     if lander["beacon"] is None:
         return None
     return BeaconSpec(**{k: float(v) for k, v in lander["beacon"].items()})
+
+
+def _survey(doc: Document) -> SurveySpec | None:
+    """Return the layout's self-survey, its regolith the body's default where not given."""
+    survey = doc.data.get("survey")
+    if survey is None:
+        return None
+    regolith = survey.get("regolith") or DEFAULT_REGOLITH.get(doc.data["body"])
+    if regolith is None:
+        raise doc.error(
+            ("survey",), f"give survey.regolith: there is no default for {doc.data['body']}"
+        )
+    if not 0 < regolith["v1_m_s"] < regolith["v2_m_s"]:
+        raise doc.error(("survey", "regolith"), "v1_m_s must be below v2_m_s")
+    return SurveySpec(
+        shot_spacing_m=float(survey.get("shot_spacing_m", 0.0)),
+        **{k: float(v) for k, v in regolith.items()},
+        **{k: float(v) for k, v in survey.get("thumper", {}).items()},
+    )
 
 
 def _start_time(doc: Document) -> datetime | None:

@@ -124,13 +124,19 @@ def distance_bound_95(layout: Layout, planned: XY, point: XY, covariance: np.nda
     the source to the point (m)."""
     bounds = []
     for source in layout.sources:
-        g = np.array(point, dtype=float) - np.array(source.position, dtype=float)
-        norm = float(np.hypot(*g))
-        g = g / norm if norm > 1e-9 else np.array([1.0, 0.0])
-        sigma = math.sqrt(max(float(g @ covariance @ g), 0.0))
+        sigma = distance_sigma(point, source.position, covariance)
         change = abs(distance(point, source.position) - distance(planned, source.position))
         bounds.append(change + Z95 * sigma)
     return max(bounds)
+
+
+def distance_sigma(point: XY, source: XY, covariance: np.ndarray) -> float:
+    """Return the 1 σ of the distance from ``source`` to a point estimated with
+    ``covariance`` (m²): √(gᵀ P g), g the unit vector from the source, m."""
+    g = np.array(point[:2], dtype=float) - np.array(source, dtype=float)
+    norm = float(np.hypot(*g))
+    g = g / norm if norm > 1e-9 else np.array([1.0, 0.0])
+    return math.sqrt(max(float(g @ np.asarray(covariance) @ g), 0.0))
 
 
 #: Steps along the circle about the first source by which a retried site moves, m.

@@ -104,9 +104,7 @@ def self_survey(
     settings = plan.settings
     fs = sensor.sample_rate_hz
     t = np.arange(round((settings.pre_s + settings.record_s) * fs)) / fs - settings.pre_s
-    couplings = {
-        r.name: coupling(r.depth_m, r.spike_length_m, r.tilt_deg) for r in receivers
-    }
+    couplings = {r.name: coupling(r.depth_m, r.spike_length_m, r.tilt_deg) for r in receivers}
     records, picks, amplitudes, missed = [], [], [], 0
     for k, shot in enumerate(plan.shots):
         shot_records = {}

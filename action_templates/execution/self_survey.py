@@ -1,0 +1,99 @@
+"""The self-survey of a deployed network (:mod:`~action_templates.survey.run`) and its miniSEED.
+
+The survey's receivers are the stations that were deployed: their true positions, depths
+and tilts shape the records (the simulator's truth), the rover's estimates and covariances
+are the inversion's prior. Shots follow the deployment, one a minute from the run's end;
+each shot's records go to ``shot_KK.mseed`` (ObsPy, STEIM2 integer counts), with the
+network, station and channel codes of the StationXML, so ``obspy.read`` and
+``remove_response`` with that inventory work on them.
+"""
+
+from __future__ import annotations
+
+from datetime import timedelta
+from pathlib import Path
+
+import numpy as np
+
+from ..bodies import GeophoneGeometry
+from ..survey.refraction import TwoLayer
+from ..survey.run import (
+    SHOT_INTERVAL_S,
+    Receiver,
+    SurveyPlan,
+    SurveyResult,
+    self_survey,
+    shots_along_line,
+)
+from ..survey.sensor import GeophoneSensor
+from ..survey.waveforms import ShotSettings
+from .network import NetworkRun
+
+
+def survey_network(run: NetworkRun, sensor: GeophoneSensor, seed: int) -> SurveyResult | None:
+    """Return the self-survey of ``run``'s deployed stations, or None when the layout asks
+    for none or nothing was deployed."""
+    layout = run.plan.layout
+    spec = layout.survey
+    if spec is None:
+        return None
+    receivers = [
+        Receiver(
+            s.name,
+            (s.true_xyz[0], s.true_xyz[1]),
+            (s.as_built_xyz[0], s.as_built_xyz[1]),
+            np.array(s.covariance),
+            s.true_depth_m or 0.0,
+            s.true_tilt_deg or 0.0,
+            GeophoneGeometry().spike_length_m,
+        )
+        for s in run.stations.values()
+        if s.ok and s.true_xyz is not None and s.as_built_xyz and s.covariance is not None
+    ]
+    if not receivers:
+        return None
+    shots = shots_along_line(
+        [src.position for src in layout.sources],
+        [r.true_xy for r in receivers],
+        spec.shot_spacing_m,
+    )
+    plan = SurveyPlan(
+        TwoLayer(spec.v1_m_s, spec.v2_m_s, spec.thickness_m),
+        shots,
+        ShotSettings(spec.wavelet_hz, spec.amplitude_m_s, noise_m_s=spec.noise_m_s),
+    )
+    return self_survey(plan, receivers, sensor, np.random.default_rng([seed, 7]))
+
+
+def write_miniseed(
+    result: SurveyResult, run: NetworkRun, sensor: GeophoneSensor, folder: Path
+) -> list[Path]:
+    """Write each shot's records as ``folder/shot_KK.mseed``; return the paths."""
+    from obspy import Stream, Trace, UTCDateTime
+
+    layout = run.plan.layout
+    codes = {r.name: r.code or r.name for r in layout.receivers}
+    end_s = max((s.deployed_s or 0.0 for s in run.stations.values()), default=0.0)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for k, records in enumerate(result.records):
+        fired = run.start_time + timedelta(seconds=end_s + SHOT_INTERVAL_S * (k + 1))
+        start = UTCDateTime(fired) - result.plan.settings.pre_s
+        traces = [
+            Trace(
+                data=np.ascontiguousarray(counts, dtype=np.int32),
+                header={
+                    "network": layout.network_code,
+                    "station": codes[name],
+                    "location": "00",
+                    "channel": sensor.channel_code,
+                    "sampling_rate": sensor.sample_rate_hz,
+                    "starttime": start,
+                },
+            )
+            for name, counts in records.items()
+        ]
+        path = folder / f"shot_{k:02d}.mseed"
+        Stream(traces).write(str(path), format="MSEED", encoding="STEIM2")
+        paths.append(path)
+    return paths
