@@ -19,6 +19,10 @@ class InputError(Exception):
         where = f"{self.file}:{self.line}" if self.line is not None else self.file
         return f"{where}: {self.field}: {self.message}"
 
+    def __reduce__(self):
+        """Pickle by the four fields (a campaign's worker process raises it to its parent)."""
+        return (InputError, (self.file, self.line, self.field, self.message))
+
 
 class PlanningError(Exception):
     """A well-formed input that cannot be carried out (CLI exit status 3)."""

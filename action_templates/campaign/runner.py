@@ -113,9 +113,9 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
     if network:
         header += (
             " distance error m median (max) | true distance error m median (max) "
-            "| truly within tolerance | undetected stations |"
+            "| truly within tolerance | undetected stations | survey within 2σ |"
         )
-        rule += "---|---|---|---|"
+        rule += "---|---|---|---|---|"
     lines = [f"# Campaign: {title}", "", f"{len(rows)} trials.", "", header, rule]
     for group in sorted({_group(r) for r in rows}):
         mine = [r for r in rows if _group(r) == group]
@@ -132,10 +132,13 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
         if network:
             within = sum(_truthy(r.get("truly_within", False)) for r in mine)
             undetected = sum(int(float(r.get("undetected", 0) or 0)) for r in mine)
+            z = [float(r.get("survey_worst_z", "nan") or "nan") for r in mine]
+            surveyed = [v for v in z if v == v]
+            two_sigma = f"{sum(v <= 2.0 for v in surveyed)} of {len(surveyed)}" if surveyed else "—"
             line += (
                 f" {_spread([float(r['distance_error_m']) for r in mine])} "
                 f"| {_spread([float(r['true_distance_error_m']) for r in mine])} "
-                f"| {within} of {len(mine)} | {undetected} |"
+                f"| {within} of {len(mine)} | {undetected} | {two_sigma} |"
             )
         lines.append(line)
     return "\n".join(lines) + "\n"

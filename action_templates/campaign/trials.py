@@ -7,11 +7,14 @@ from typing import Any
 
 from ..control import FEED_FORWARD_CONTROLLERS
 from ..execution.network import deploy_network
+from ..execution.self_survey import survey_network
+from ..execution.stationxml import obspy_available
 from ..experiment.insertion import InsertionSettings, run_insertion
 from ..network.layout import distance, load_layout
 from ..planning.planner import plan_network
 from ..soil.parameters import load_soil
 from ..soil.truth import Mismatch, controller_law, default_truth, plant_truth
+from ..survey.sensor import GeophoneSensor
 from ..templates.registry import load_registry
 from .draws import Variation, draw_values
 
@@ -97,10 +100,21 @@ class NetworkTrial:
         imu["imu_noise_deg"] = float(imu.get("imu_noise_deg", 0.05)) * values.get(
             "imu.noise_deg", 1.0
         )
-        run = deploy_network(
-            plan_network(layout, registry), registry, self.seed * 1000 + self.trial
-        )
+        seed = self.seed * 1000 + self.trial
+        run = deploy_network(plan_network(layout, registry), registry, seed)
         stations = list(run.stations.values())
+        survey_z = float("nan")  # the survey's worst |error| / σ over stations and sources
+        if layout.survey is not None and obspy_available():
+            geophone = registry.classes["geophone"]
+            survey = survey_network(run, GeophoneSensor.from_properties(geophone.properties), seed)
+            if survey is not None and survey.fit is not None:
+                survey_z = max(
+                    abs(d - distance(s.true_xyz[:2], src.position)) / max(sigma, 1e-9)
+                    for s in stations
+                    if s.name in survey.fit.positions
+                    for src in layout.sources
+                    for d, sigma in [survey.fit.offset(s.name, src.position)]
+                )
         errors = [
             abs(
                 distance(s.as_built_xyz[:2], src.position)
@@ -139,6 +153,7 @@ class NetworkTrial:
                 for s in stations
             ),
             "undetected": sum(s.undetected for s in stations),
+            "survey_worst_z": round(survey_z, 3),
             "attempts": sum(s.attempts for s in stations),
             "ok": run.ok,
         }
