@@ -133,6 +133,16 @@ BROKEN = [
     (lambda d: d.update(network_code="ABC"), "network_code", "FDSN network"),
     (lambda d: d.update(start_time="yesterday"), "start_time", "ISO 8601"),
     (lambda d: d["origin"].update(body="mars"), "origin.body", "not the layout's body"),
+    (
+        lambda d: (d.update(body="mars"), d["origin"].update(body="mars")),
+        "survey",
+        "no default for mars",
+    ),
+    (
+        lambda d: d["survey"].update(regolith={"v1_m_s": 300, "v2_m_s": 100, "thickness_m": 5}),
+        "survey.regolith",
+        "v1_m_s must be below v2_m_s",
+    ),
 ]
 
 
@@ -219,6 +229,7 @@ def test_station_codes_network_code_start_time_and_longitude(tmp_path):
     data = _apollo()
     data["receivers"][0].update(name="geophone_one", code="GONE")
     data.update(network_code="XA", start_time="2027-03-01T06:00:00Z", body="mars")
+    del data["survey"]  # no default regolith on Mars
     data["origin"].update(lon_deg=226.2, body="mars")
     layout = load_layout(_write(tmp_path, data))
     assert [r.code for r in layout.receivers] == ["GONE", "G2", "G3"]
@@ -226,3 +237,17 @@ def test_station_codes_network_code_start_time_and_longitude(tmp_path):
     assert layout.start_time.isoformat() == "2027-03-01T06:00:00+00:00"
     assert layout.origin["lon_deg"] == pytest.approx(226.2 - 360.0)
     assert load_layout(APOLLO).network_code == "XX"  # the default
+
+
+def test_the_survey_section_reaches_the_survey(tmp_path):
+    """The survey's fields arrive as given; on the Moon the regolith defaults to Apollo 14's."""
+    data = _apollo()
+    data["survey"] = {
+        "shot_spacing_m": 7.5,
+        "regolith": {"v1_m_s": 90, "v2_m_s": 250, "thickness_m": 6},
+        "thumper": {"wavelet_hz": 30, "noise_m_s": 1e-6},
+    }
+    spec = load_layout(_write(tmp_path, data)).survey
+    assert (spec.shot_spacing_m, spec.v1_m_s, spec.v2_m_s, spec.thickness_m) == (7.5, 90, 250, 6)
+    assert (spec.wavelet_hz, spec.noise_m_s, spec.amplitude_m_s) == (30, 1e-6, 1e-3)
+    assert load_layout(APOLLO).survey.v1_m_s == 104.0
