@@ -110,3 +110,36 @@ def test_the_layouts_beacon_reaches_the_rover_and_its_noise_sets_the_spread(tmp_
     assert spreads[0.01][1] < spreads[0.05][1] < 0.01
     for sigma in (0.01, 0.05):  # the error left is within 3 σ of what the filter says
         assert abs(spreads[sigma][2][0]) < 3 * math.sqrt(spreads[sigma][1])
+
+
+def test_a_station_not_sure_enough_of_its_distance_measures_again(tmp_path: Path):
+    """A receiver 30 m out with a 2 cm tolerance and a beacon ranged to 5 cm: 20 sightings
+    leave σ ≈ 11 mm, the 95 % bound fails, and the planner's recovery localises again
+    (40 sightings, σ ≈ 8 mm), re-places and passes — on the truth too."""
+    import json
+
+    from action_templates.cli import main
+
+    data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
+    data["receivers"] = [{"name": "G1", "position": [30.0, 0.0]}]
+    data["world"]["terrain"].update({"size_m": [40, 8], "rocks": 0, "craters": 0})
+    data["tolerances"]["distance_m"] = 0.02
+    data["lander"]["beacon"] = {"range_sigma_m": 0.05}
+    data.pop("survey")
+    path = tmp_path / "far.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    out = tmp_path / "out"
+    assert main(["deploy-network", str(path), "--out", str(out), "--no-record"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    actions = [s["action"].split("(")[0] for s in report["plan"]]
+    first_insert = actions.index("insert")
+    assert not report["plan"][first_insert]["ok"]
+    assert "distance_error_95_m" in " ".join(report["plan"][first_insert]["failed"])
+    assert "localise" in actions[first_insert + 1 :]  # measured again before re-inserting
+    sigmas = [
+        s["measurements"]["position_sigma_m"] for s in report["plan"] if "localise" in s["action"]
+    ]
+    assert sigmas[1] < sigmas[0]
+    (station,) = report["stations"]
+    assert station["ok"] and station["attempts"] == 2 and not station["undetected"]
+    assert station["distance_bound_95_m"] <= 0.02
