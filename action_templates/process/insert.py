@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -128,9 +127,7 @@ class Insert:
                 "distance_error_95_m": situation.sites.distance_bound(
                     site_name, (tip[0], tip[1]), robot.position_covariance
                 ),
-                "position_sigma_m": math.sqrt(
-                    float(np.linalg.eigvalsh(robot.position_covariance).max())
-                ),
+                "position_sigma_m": robot.position_sigma_m,
             },
             f"inserted to {1000 * depth:.1f} mm with {p.controller}",
             {n: series[:, i] for i, n in enumerate(SERIES)} if len(series) else {},

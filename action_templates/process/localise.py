@@ -9,7 +9,6 @@ and the distance to the beacon. A world without a beacon leaves the odometry alo
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +42,7 @@ class Localise:
         """Measure, fuse, and report the estimate's spread."""
         robot = situation.robot
         seen = robot.localise(self.parameters.samples)
-        sigma = math.sqrt(float(np.linalg.eigvalsh(robot.position_covariance).max()))
+        sigma = robot.position_sigma_m
         beacon = robot.beacon
         distance = (
             float(beacon.predict(np.array(robot.base_pose[:2]))[0]) if beacon else float("nan")

@@ -318,6 +318,11 @@ class Robot:
         self.idle(0.1)
         return driven
 
+    @property
+    def position_sigma_m(self) -> float:
+        """Return the position estimate's 1 σ along its worst horizontal axis, m."""
+        return math.sqrt(max(float(np.linalg.eigvalsh(self.position_covariance).max()), 0.0))
+
     def localise(self, samples: int) -> int:
         """Range and sight the beacon ``samples`` times from where the base truly stands and
         fuse each into the position estimate (:func:`.localisation.update`); return how many
