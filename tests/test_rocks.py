@@ -76,7 +76,7 @@ def test_a_straight_push_through_the_rocks_rebuilds_each_packing():
             assert rebuilt[met].max() > 0.65 * force[rise].max()
         # The rocks push sideways too: a stiff spike holds that, a compliant one yields.
         assert horizontal.max() > 1.0
-        assert split.matrix_n.max() < force.max()
+        assert np.all(split.matrix_n <= force + 1e-9) and split.matrix_n.sum() < force.sum()
         assert split.depth_m[1] - split.depth_m[0] == pytest.approx(JAM_GRID_M)
 
 
