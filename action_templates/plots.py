@@ -312,7 +312,7 @@ def plot_network_map(run, path: str | Path) -> Path:
         f"{len(run.stations)} stations deployed"
     )
     ax.set_aspect("equal")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=4, fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.3), ncol=4, fontsize=8)
     fig.tight_layout()
     return _save(fig, plt, path)
 

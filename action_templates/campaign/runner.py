@@ -113,7 +113,7 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
     if network:
         header += (
             " distance error m median (max) | true distance error m median (max) "
-            "| truly within tolerance | undetected stations | survey within 2σ |"
+            "| truly within tolerance | undetected stations | surveyed distances within 2σ |"
         )
         rule += "---|---|---|---|---|"
     lines = [f"# Campaign: {title}", "", f"{len(rows)} trials.", "", header, rule]

@@ -103,18 +103,18 @@ class NetworkTrial:
         seed = self.seed * 1000 + self.trial
         run = deploy_network(plan_network(layout, registry), registry, seed)
         stations = list(run.stations.values())
-        survey_z = float("nan")  # the survey's worst |error| / σ over stations and sources
+        survey_z: list[float] = []  # the survey's |error| / σ of every surveyed distance
         if layout.survey is not None and obspy_available():
             geophone = registry.classes["geophone"]
             survey = survey_network(run, GeophoneSensor.from_properties(geophone.properties), seed)
             if survey is not None and survey.fit is not None:
-                survey_z = max(
+                survey_z = [
                     abs(d - distance(s.true_xyz[:2], src.position)) / max(sigma, 1e-9)
                     for s in stations
                     if s.name in survey.fit.positions
                     for src in layout.sources
                     for d, sigma in [survey.fit.offset(s.name, src.position)]
-                )
+                ]
         errors = [
             abs(
                 distance(s.as_built_xyz[:2], src.position)
@@ -153,7 +153,9 @@ class NetworkTrial:
                 for s in stations
             ),
             "undetected": sum(s.undetected for s in stations),
-            "survey_worst_z": round(survey_z, 3),
+            "survey_worst_z": round(max(survey_z, default=float("nan")), 3),
+            "survey_offsets": len(survey_z),
+            "survey_within_2sigma": sum(z <= 2.0 for z in survey_z),
             "attempts": sum(s.attempts for s in stations),
             "ok": run.ok,
         }
