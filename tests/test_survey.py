@@ -83,3 +83,19 @@ def test_a_half_inserted_geophone_is_found_by_its_amplitudes():
     assert result.poorly_coupled == ["G2"]
     assert result.coupling["G2"] == pytest.approx(result.true_coupling["G2"], rel=0.2)
     assert result.coupling["G1"] == pytest.approx(1.0, rel=0.2)
+
+
+def test_a_line_too_short_for_the_head_wave_still_fits_a_finite_layer():
+    """Receivers at 3, 6 and 9 m see only the direct wave: v₁ comes back, v₂ and h stay
+    finite (bounded) with a large σ, and the positions keep their prior's precision."""
+    rng = np.random.default_rng(5)
+    covariance = np.diag([0.005**2, 0.005**2])
+    receivers = [
+        Receiver(f"G{i}", (3.0 * i, 0.0), (3.0 * i, 0.0), covariance, 0.09, 0.1) for i in (1, 2, 3)
+    ]
+    shots = shots_along_line([(0.0, 0.0)], [r.true_xy for r in receivers], 0.0)
+    fit = self_survey(SurveyPlan(APOLLO, shots), receivers, SENSOR, rng).fit
+    assert fit.layer.v1_m_s == pytest.approx(104.0, rel=0.1)
+    assert math.isfinite(fit.layer.v2_m_s) and math.isfinite(fit.layer.thickness_m)
+    for r in receivers:
+        assert fit.offset(r.name, (0.0, 0.0))[1] <= 0.0051

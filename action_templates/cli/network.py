@@ -170,7 +170,11 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     finally:
         if recorder is not None:
             recorder.close()
-    survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
+    try:
+        survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
+    except Exception:  # a bug in the survey: keep the deployment's report, then stop
+        _write_outputs(run, out, args.stationxml, sensor, None)
+        raise
     written = _write_outputs(run, out, args.stationxml, sensor, survey)
     if survey is not None and args.waveforms:
         written += write_miniseed(survey, run, sensor, args.waveforms)

@@ -15,7 +15,8 @@ at receivers r, a weighted least-squares fit (SciPy) of the layer (v₁, v₂, h
 receiver's horizontal position, with the rover's estimate of each position as a prior of
 its covariance — a line of shots cannot see across itself, and the prior holds what the
 picks leave free. Uncertainties from the Jacobian at the solution: C = (JᵀWJ)⁻¹; each
-receiver's distance to each source with its σ.
+receiver's distance to each source with its σ. The layer is bounded to physical values; one
+the picks do not see (no head wave within the line) keeps a large σ.
 """
 
 from __future__ import annotations
@@ -144,7 +145,13 @@ def invert(
 
     dv0 = start.v2_m_s - start.v1_m_s
     theta0 = np.concatenate([np.log([start.v1_m_s, dv0, start.thickness_m]), np.ravel(priors)])
-    solution = least_squares(residuals, theta0, x_scale="jac", method="trf")
+    # Bounds keep a layer the picks do not constrain (no head wave seen) finite: v₁ and
+    # v₂ − v₁ within 1–10 000 m/s, h within 1 cm–1 km.
+    low = np.concatenate([np.log([1.0, 1.0, 0.01]), np.full(theta0.size - 3, -np.inf)])
+    high = np.concatenate([np.log([1e4, 1e4, 1e3]), np.full(theta0.size - 3, np.inf)])
+    solution = least_squares(
+        residuals, np.clip(theta0, low + 1e-9, high - 1e-9), bounds=(low, high), x_scale="jac"
+    )
     layer, positions = unpack(solution.x)
     jac = solution.jac
     covariance = np.linalg.pinv(jac.T @ jac)
