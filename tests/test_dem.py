@@ -189,3 +189,24 @@ def test_the_shipped_basalt_ensemble_reads_back():
     assert len({round(p, 3) for p in peaks}) == 8  # eight packings, eight different beds
     fit = DemProfileModel(traces[0], traces[1:]).quadratic
     assert 0 < fit.c1_n_m2 * 0.09**2 + fit.c2_n_m * 0.09 < 20.0
+
+
+def test_the_shipped_fine_soil_ensemble_reads_back_and_can_be_the_plant():
+    """The clay granules' packings (2–8 mm grains in a 40 × 40 × 110 mm box, E 2 MPa): each
+    its own bed, pushed 90 mm past the first contact; as the plant (``--truth dem``) a packing
+    is drawn per plant, its jams become rocks of its grains' size."""
+    from action_templates.paths import SOILS_DIR
+    from action_templates.soil.dem import read_dem_ensemble
+    from action_templates.soil.truth import Mismatch, plant_truth
+
+    traces = read_dem_ensemble(SOILS_DIR / "profiles" / "clay_particles_ensemble")
+    assert len(traces) >= 4
+    for trace in traces:
+        assert trace.meta["box_m"] == [0.04, 0.04, 0.11] and trace.meta["young_pa"] == 2e6
+        assert trace.depth_m.max() == pytest.approx(0.09, abs=0.002)
+    assert len({round(t.force_n.max(), 3) for t in traces}) == len(traces)
+    soil = resolve_soil("clay_particles")
+    truths = [plant_truth(soil, "dem", Mismatch(1.0, 1.0, seed)) for seed in range(len(traces))]
+    assert len({t.description.split()[2] for t in truths}) == len(traces)
+    rocks = [r for t in truths for r in t.rocks]  # fewer jams than basalt's, smaller grains
+    assert rocks and all(0.001 <= r.radius_m <= 0.004 for r in rocks)
