@@ -119,3 +119,23 @@ def test_the_description_reaches_the_report(tmp_path):
 
     _, md = write_report(NetworkRun(plan), tmp_path / "out")
     assert "A line for the test." in md.read_text()
+
+
+def test_without_obspy_the_deployment_runs_and_says_the_survey_was_skipped(
+    tmp_path, monkeypatch, capsys
+):
+    """The quickstart installs no ObsPy: a layout with a survey still deploys, the run says
+    the survey needs it, the report has none; asking for miniSEED is refused before any
+    simulation."""
+    import action_templates.cli.network as network_cli
+    import action_templates.execution.stationxml as stationxml
+
+    monkeypatch.setattr(network_cli, "obspy_available", lambda: False)
+    monkeypatch.setattr(stationxml, "obspy_available", lambda: False)
+    path = one_station(tmp_path)
+    code, report = run(path, tmp_path / "out")
+    assert code == 0 and report["survey"] is None
+    assert "no self-survey: it needs ObsPy" in capsys.readouterr().err
+    assert main(["deploy-network", str(path), "--waveforms", str(tmp_path / "w")]) == 1
+    assert "need ObsPy" in capsys.readouterr().err
+    assert not (tmp_path / "w").exists()
