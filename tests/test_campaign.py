@@ -152,3 +152,9 @@ def test_a_network_campaign(tmp_path: Path):
     assert len(rows) == 2
     assert all(r["stations"] == "1" and r["ok"] == "True" for r in rows)
     assert rows[0]["odometry.drift"] != rows[1]["odometry.drift"]
+    # The truth beside the verdict, and the self-survey's distances against their σ.
+    assert all(r["truly_within"] == "True" and r["undetected"] == "0" for r in rows)
+    assert all(r["survey_offsets"] == "1" for r in rows)
+    within = sum(int(r["survey_within_2sigma"]) for r in rows)
+    summary = (out / "summary.md").read_text()
+    assert "| 2 of 2 | 0 |" in summary and f"| {within} of 2 |" in summary

@@ -132,9 +132,9 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
         if network:
             within = sum(_truthy(r.get("truly_within", False)) for r in mine)
             undetected = sum(int(float(r.get("undetected", 0) or 0)) for r in mine)
-            z = [float(r.get("survey_worst_z", "nan") or "nan") for r in mine]
-            surveyed = [v for v in z if v == v]
-            two_sigma = f"{sum(v <= 2.0 for v in surveyed)} of {len(surveyed)}" if surveyed else "—"
+            offsets = sum(int(float(r.get("survey_offsets", 0) or 0)) for r in mine)
+            within_2 = sum(int(float(r.get("survey_within_2sigma", 0) or 0)) for r in mine)
+            two_sigma = f"{within_2} of {offsets}" if offsets else "—"
             line += (
                 f" {_spread([float(r['distance_error_m']) for r in mine])} "
                 f"| {_spread([float(r['true_distance_error_m']) for r in mine])} "
