@@ -250,3 +250,27 @@ def test_on_a_sloped_site_the_surface_is_the_terrains_plane(clay):
         assert plant.depth_m == pytest.approx(0.09, abs=0.002)
     finally:
         scene.close()
+
+
+def test_a_frozen_geophone_leaves_the_simulation_and_thaws_as_it_was(clay):
+    """A deployed geophone frozen: no plant steps for it, its pose holds exactly under a kick;
+    thawed, its own soil plant (with the soil's memory) acts again and the kick moves it."""
+    robot, geophone, plant = _planted(clay[0])
+    scene = robot.scene
+    try:
+        plant.state.gaps_m[:] = 0.001  # the soil's memory, to find again
+        scene.freeze("g")
+        assert "g" not in scene.plants and geophone.frozen
+        before = geophone.pose()
+        geophone.kick(np.array([0.01, 0.0, 0.0]), scene.timestep_s)
+        for _ in range(300):
+            q, dq = scene.arm.joint_state()
+            scene.step(scene.arm.bias_torque(q, dq))
+        after = geophone.pose()
+        assert np.allclose(before[0], after[0]) and np.allclose(before[1], after[1])
+        scene.thaw("g")
+        assert scene.plants["g"] is plant and plant.state.gaps_m[0] == 0.001
+        _tilt_under(robot, geophone, 0.02, 0.3)
+        assert geophone.tilt_deg() > 0.01
+    finally:
+        robot.close()

@@ -234,6 +234,8 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
             if goals[station.name] <= state and not station.ok:
                 station.ok, station.failure = True, ""
                 station.deployed_s = executor.robot.time_s
+                # Released, settled and checked: it leaves the dynamic simulation.
+                executor.robot.scene.freeze(station.geophone)
                 executor.emit(StationDone(executor.robot.time_s, station))
             continue
         station.failure = f"{result.action}: {result.message}" + "".join(

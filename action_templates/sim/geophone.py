@@ -38,6 +38,35 @@ class Geophone:
         self.rocking_inertia_kgm2, self.axial_inertia_kgm2 = self._inertia(links)
         self._dock: int | None = None
         self.rack_hold: int | None = None
+        self._links = links
+        self._masses: list[float] | None = None  # while frozen: the links' masses
+
+    @property
+    def frozen(self) -> bool:
+        """Return whether the body is held static (out of the dynamic simulation)."""
+        return self._masses is not None
+
+    def freeze(self) -> None:
+        """Hold the body static where it stands (every link's mass 0: PyBullet's static
+        bodies; it collides with nothing anyway)."""
+        if self._masses is not None:
+            return
+        client = self.client
+        self._masses = [
+            pybullet.getDynamicsInfo(self.body, link, physicsClientId=client)[0]
+            for link in self._links
+        ]
+        for link in self._links:
+            pybullet.changeDynamics(self.body, link, mass=0.0, physicsClientId=client)
+        pybullet.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=client)
+
+    def thaw(self) -> None:
+        """Give the body its masses back: it moves again."""
+        if self._masses is None:
+            return
+        for link, mass in zip(self._links, self._masses, strict=True):
+            pybullet.changeDynamics(self.body, link, mass=mass, physicsClientId=self.client)
+        self._masses = None
 
     def _mass_properties(self, links: list[int]) -> tuple[float, Vector]:
         """Return the total mass (kg) and centre of mass in the base frame (m)."""

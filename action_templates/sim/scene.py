@@ -77,6 +77,8 @@ class DeploymentScene:
         self.geophones: dict[str, Geophone] = {}
         self.imus: dict[str, Imu] = {}
         self.plants: dict[str, SoilPlant] = {}
+        #: Deployed geophones out of the dynamic simulation: their soil plants, kept.
+        self.frozen: dict[str, SoilPlant | None] = {}
         self.rack: dict[str, int] = {}
         self.rack_capacity = capacity
         self._imu_noise_deg, self._imu_bias_deg = imu_noise_deg, imu_bias_deg
@@ -178,6 +180,25 @@ class DeploymentScene:
         """Return the force the docking interface transmits from geophone ``name``, N."""
         return self.geophones[name].dock_force()
 
+    # -- deployed geophones out of the loop ---------------------------------------------------
+    def freeze(self, name: str) -> None:
+        """Take a deployed, settled geophone out of the dynamic simulation: its body static
+        where it stands, its soil plant (and the soil's memory of it) kept aside, so the
+        steps that follow cost nothing for it."""
+        if name in self.frozen:
+            return
+        self.frozen[name] = self.plants.pop(name, None)
+        self.geophones[name].freeze()
+
+    def thaw(self, name: str) -> None:
+        """Put a frozen geophone back into the dynamic simulation, its soil as it was."""
+        if name not in self.frozen:
+            return
+        plant = self.frozen.pop(name)
+        self.geophones[name].thaw()
+        if plant is not None:
+            self.plants[name] = plant
+
     # -- the end effector ------------------------------------------------------------------
     def grasp(self, name: str) -> None:
         """Dock geophone ``name`` to the flange (taking it out of the rack if it is there).
@@ -185,6 +206,7 @@ class DeploymentScene:
         With ``hand`` the fingers seat it with a random tilt in the grasp (σ 2° about a
         random horizontal axis, an assumption); the docking interface seats it exactly.
         """
+        self.thaw(name)  # a later step that touches a deployed geophone wakes it
         geophone = self.geophones[name]
         if name in self.rack:
             pybullet.removeConstraint(geophone.rack_hold, physicsClientId=self.world.client)
@@ -223,6 +245,7 @@ class DeploymentScene:
     def start_soil(self, name: str, plant_config: PlantConfig | None = None) -> SoilPlant:
         """Let the soil act on geophone ``name`` from now on, with the truth at its site and
         the surface the terrain's plane there."""
+        self.thaw(name)
         geophone = self.geophones[name]
         x, y, _ = geophone.tip()
         step = SLOPE_STEP_M  # the terrain's local plane, by central differences
