@@ -200,7 +200,7 @@ def test_the_shipped_fine_soil_ensemble_reads_back_and_can_be_the_plant():
     from action_templates.soil.truth import Mismatch, plant_truth
 
     traces = read_dem_ensemble(SOILS_DIR / "profiles" / "clay_particles_ensemble")
-    assert len(traces) >= 4
+    assert len(traces) == 8
     for trace in traces:
         assert trace.meta["box_m"] == [0.04, 0.04, 0.11] and trace.meta["young_pa"] == 2e6
         assert trace.depth_m.max() == pytest.approx(0.09, abs=0.002)
