@@ -1,9 +1,12 @@
 """Time one control step of the robot runtime's loop against a bare ``stepSimulation`` in
 the same scene, and the real-time factor of one insertion.
 
-    python benchmarks/insertion.py [--steps N]
+    python benchmarks/insertion.py [--steps N] [--rounds R]
 
-Prints ratios measured in this one run; nothing is asserted.
+Like for like: every timing starts from the same saved simulator state (the arm holding the
+geophone with its tip in the soil), and the three — state_space, impedance_ff, bare — are
+interleaved over ``R`` rounds of N / R steps, so drift of the machine's speed falls on all
+of them. Prints ratios measured in this one run; nothing is asserted.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from action_templates.soil.parameters import resolve_soil
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--soil", default="clay_particles")
     args = parser.parse_args()
     soil = resolve_soil(args.soil)
@@ -39,17 +43,31 @@ def main() -> None:
         robot.hand_over("g1")
         robot.scene.start_soil("g1")
         target = CartesianTarget(start - np.array([0.0, 0.0, 0.02]), DOWN)
-        duration = args.steps * robot.scene.timestep_s
-        results = {}
-        for name in ("state_space", "impedance_ff"):
-            controller = make_controller(name, q0, law, float(start[2]))
+        world = robot.scene.world
+        # Settle into the soil under control first, then time everything from that state.
+        robot.follow(
+            make_controller("state_space", q0, law, float(start[2])), lambda t: target, 0.2
+        )
+        saved = world.save_state()
+        per_round = max(1, args.steps // args.rounds)
+        duration = per_round * robot.scene.timestep_s
+        names = ("state_space", "impedance_ff")
+        totals = dict.fromkeys([*names, "bare"], 0.0)
+        for _ in range(args.rounds):
+            for name in names:
+                world.restore_state(saved)
+                controller = make_controller(name, q0, law, float(start[2]))
+                began = time.perf_counter()
+                robot.follow(controller, lambda t: target, duration)
+                totals[name] += time.perf_counter() - began
+            world.restore_state(saved)
             began = time.perf_counter()
-            robot.follow(controller, lambda t: target, duration)
-            results[name] = (time.perf_counter() - began) / args.steps
-        began = time.perf_counter()
-        for _ in range(args.steps):
-            robot.scene.world.step()
-        bare = (time.perf_counter() - began) / args.steps
+            for _ in range(per_round):
+                world.step()
+            totals["bare"] += time.perf_counter() - began
+        steps = per_round * args.rounds
+        results = {name: totals[name] / steps for name in names}
+        bare = totals["bare"] / steps
     finally:
         robot.close()
 

@@ -33,6 +33,14 @@ class World:
             raise ExecutionError(f"the simulation failed: {exc}") from exc
         self.time_s += self.timestep_s
 
+    def save_state(self) -> int:
+        """Return a handle to the simulation's present state (bodies, joints, constraints)."""
+        return pybullet.saveState(physicsClientId=self.client)
+
+    def restore_state(self, state: int) -> None:
+        """Put the simulation back into a state :meth:`save_state` kept."""
+        pybullet.restoreState(stateId=state, physicsClientId=self.client)
+
     def close(self) -> None:
         """Disconnect the client (idempotent)."""
         if self.client >= 0:
