@@ -274,3 +274,19 @@ def test_a_frozen_geophone_leaves_the_simulation_and_thaws_as_it_was(clay):
         assert geophone.tilt_deg() > 0.01
     finally:
         robot.close()
+
+
+def test_a_saved_state_comes_back(clay):
+    """World.save_state / restore_state (the benchmark times every run from one state)."""
+    robot, geophone, _ = _planted(clay[0], depth_m=0.0)
+    try:
+        world = robot.scene.world
+        saved = world.save_state()
+        before = geophone.pose()[0]
+        for _ in range(200):  # nothing holds it: it falls
+            world.step()
+        assert geophone.pose()[0][2] < before[2] - 0.05
+        world.restore_state(saved)
+        assert np.allclose(geophone.pose()[0], before)
+    finally:
+        robot.close()
