@@ -248,6 +248,12 @@ def test_the_survey_section_reaches_the_survey(tmp_path):
         "thumper": {"wavelet_hz": 30, "noise_m_s": 1e-6},
     }
     spec = load_layout(_write(tmp_path, data)).survey
-    assert (spec.shot_spacing_m, spec.v1_m_s, spec.v2_m_s, spec.thickness_m) == (7.5, 90, 250, 6)
-    assert (spec.wavelet_hz, spec.noise_m_s, spec.amplitude_m_s) == (30, 1e-6, 1e-3)
-    assert load_layout(APOLLO).survey.v1_m_s == 104.0
+    regolith, thumper = spec.regolith, spec.thumper
+    assert (spec.shot_spacing_m, regolith.v1_m_s, regolith.v2_m_s, regolith.thickness_m) == (
+        7.5,
+        90,
+        250,
+        6,
+    )
+    assert (thumper.wavelet_hz, thumper.noise_m_s, thumper.amplitude_m_s) == (30, 1e-6, 1e-3)
+    assert load_layout(APOLLO).survey.regolith.v1_m_s == 104.0

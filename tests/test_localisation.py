@@ -18,7 +18,7 @@ from action_templates.planning.planner import plan_network
 from action_templates.robot.localisation import CHI2_2DOF_95, Beacon, ellipse_95, update
 from action_templates.templates.registry import load_registry
 
-BEACON = Beacon((0.0, 0.0), range_sigma_m=0.02, bearing_sigma_rad=math.radians(0.1))
+BEACON = Beacon((0.0, 0.0), 0.02, math.radians(0.1), 150.0)
 
 
 def test_one_update_matches_the_kalman_formulas_by_hand():
@@ -55,7 +55,7 @@ def test_the_filter_is_consistent_over_many_runs():
 
 
 def test_out_of_range_there_is_no_sighting():
-    far = Beacon((0.0, 0.0), max_range_m=50.0)
+    far = Beacon((0.0, 0.0), 0.02, math.radians(0.1), max_range_m=50.0)
     assert far.measure(np.array([60.0, 0.0]), np.random.default_rng(0)) is None
 
 

@@ -211,15 +211,15 @@ def test_a_replacement_takes_the_place_of_a_shipped_template(tmp_path: Path):
 
 def test_a_template_of_a_class_in_another_folder_is_loaded(tmp_path: Path):
     (tmp_path / "classes").mkdir()
-    (tmp_path / "shared").mkdir()
+    (tmp_path / "common").mkdir()
     (tmp_path / "classes" / "probe.yaml").write_text(
         "kind: object_class\nclass: geophone_probe\ndescription: a probe\n"
-        "templates: [../shared/probe_insert.yaml]\n"
+        "templates: [../common/probe_insert.yaml]\n"
     )
     (tmp_path / "classes" / "vocabulary.yaml").write_text(
         "kind: vocabulary\ntypes: {geophone_probe: geophone}\n"
     )
-    (tmp_path / "shared" / "probe_insert.yaml").write_text(
+    (tmp_path / "common" / "probe_insert.yaml").write_text(
         GOOD.replace("careful_insert", "probe_insert").replace(
             "object: geophone", "object: geophone_probe"
         )

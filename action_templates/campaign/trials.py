@@ -125,10 +125,7 @@ class NetworkTrial:
             for src in layout.sources
         ]
         true_errors = [
-            abs(distance(s.true_xyz[:2], src.position) - distance(s.planned_xyz[:2], src.position))
-            for s in stations
-            if s.true_xyz is not None
-            for src in layout.sources
+            s.true_distance_error_m for s in stations if s.true_distance_error_m is not None
         ]
         tilts = [s.tilt_deg for s in stations if s.tilt_deg is not None]
         return {
@@ -147,11 +144,8 @@ class NetworkTrial:
             "distance_bound_95_m": round(
                 max((s.distance_bound_m or 0.0 for s in stations), default=float("nan")), 5
             ),
-            "truly_within": all(
-                s.true_distance_error_m is not None
-                and s.true_distance_error_m <= layout.tolerances.distance_m
-                for s in stations
-            ),
+            "truly_within": len(true_errors) == len(stations)
+            and max(true_errors, default=0.0) <= layout.tolerances.distance_m,
             "undetected": sum(s.undetected for s in stations),
             "survey_worst_z": round(max(survey_z, default=float("nan")), 3),
             "survey_offsets": len(survey_z),

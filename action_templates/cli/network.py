@@ -9,7 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..execution.events import StepFinished
-from ..execution.network import deploy_network
+from ..execution.network import NetworkRun, deploy_network
 from ..execution.report import write_report
 from ..execution.self_survey import survey_network, write_miniseed
 from ..execution.stationxml import obspy_available, require_obspy, write_stationxml
@@ -18,6 +18,7 @@ from ..planning.pddl import write_pddl
 from ..planning.planner import plan_network
 from ..plots import plot_network_map
 from ..recording.rerun_recorder import RerunRecorder
+from ..survey.run import SurveyResult
 from ..survey.sensor import GeophoneSensor
 from ..templates.registry import load_registry
 from .templates import add_templates_option
@@ -192,7 +193,11 @@ def run_deploy_network(args: argparse.Namespace) -> int:
 
 
 def _write_outputs(
-    run, out: Path, stationxml: Path | None, sensor: GeophoneSensor | None, survey
+    run: NetworkRun,
+    out: Path,
+    stationxml: Path | None,
+    sensor: GeophoneSensor | None,
+    survey: SurveyResult | None,
 ) -> list[Path]:
     """Write the report, the map and (if asked) StationXML; return the paths."""
     json_path, md_path = write_report(run, out, survey)

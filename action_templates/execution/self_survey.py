@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 
 from ..bodies import GeophoneGeometry
-from ..survey.refraction import TwoLayer
 from ..survey.run import (
     SHOT_INTERVAL_S,
     Receiver,
@@ -26,7 +25,6 @@ from ..survey.run import (
     shots_along_line,
 )
 from ..survey.sensor import GeophoneSensor
-from ..survey.waveforms import ShotSettings
 from .network import NetworkRun
 
 
@@ -57,11 +55,7 @@ def survey_network(run: NetworkRun, sensor: GeophoneSensor, seed: int) -> Survey
         [r.true_xy for r in receivers],
         spec.shot_spacing_m,
     )
-    plan = SurveyPlan(
-        TwoLayer(spec.v1_m_s, spec.v2_m_s, spec.thickness_m),
-        shots,
-        ShotSettings(spec.wavelet_hz, spec.amplitude_m_s, noise_m_s=spec.noise_m_s),
-    )
+    plan = SurveyPlan(spec.regolith, shots, spec.thumper)
     return self_survey(plan, receivers, sensor, np.random.default_rng([seed, 7]))
 
 

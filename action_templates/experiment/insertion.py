@@ -215,7 +215,7 @@ def run_insertion(
                 float(np.hypot(*(state.position[:2] - start[:2]))),
                 plant.state.rock_force_n,
                 plant.state.rock_lateral_n,
-                sum(plant.state.rocks_holding),
+                int(plant.state.rocks_holding.sum()),
             )
             if on_step is not None and i % 100 == 0:
                 on_step(i / steps)

@@ -35,6 +35,8 @@ from typing import Any
 from ..errors import InputError
 from ..model.logic import Fact, LogicError, parse_fact, parse_literal
 from ..soil.parameters import GRAVITY_M_S2, Soil, load_soil, resolve_soil, shipped_soil_names
+from ..survey.refraction import TwoLayer
+from ..survey.waveforms import ShotSettings
 from ..yamlio import Document, load_document, validate
 
 XY = tuple[float, float]
@@ -96,21 +98,16 @@ class BeaconSpec:
 @dataclass(frozen=True)
 class SurveySpec:
     """The self-survey after the deployment: extra shots every ``shot_spacing_m`` along the
-    line (0: the sources only), the regolith's two layers (m/s, m) and the thumper
-    (dominant frequency Hz, direct-wave velocity at 1 m in m/s, noise m/s RMS)."""
+    line (0: the sources only), the regolith's two layers and the thumper."""
 
-    shot_spacing_m: float = 0.0
-    v1_m_s: float = 104.0
-    v2_m_s: float = 299.0
-    thickness_m: float = 8.5
-    wavelet_hz: float = 25.0
-    amplitude_m_s: float = 1.0e-3
-    noise_m_s: float = 2.0e-7
+    shot_spacing_m: float
+    regolith: TwoLayer
+    thumper: ShotSettings
 
 
-#: The regolith a survey assumes where the layout gives none: the Apollo 14 Active Seismic
-#: Experiment's (Watkins and Kovach, Science 175, 1244, 1972), for the Moon only.
-DEFAULT_REGOLITH = {"moon": {"v1_m_s": 104.0, "v2_m_s": 299.0, "thickness_m": 8.5}}
+#: The regolith a survey assumes where the layout gives none: on the Moon the Apollo 14
+#: Active Seismic Experiment's (``TwoLayer``'s defaults); elsewhere none.
+DEFAULT_REGOLITH = {"moon": TwoLayer()}
 
 
 @dataclass(frozen=True)
@@ -399,18 +396,19 @@ def _survey(doc: Document) -> SurveySpec | None:
     survey = doc.data.get("survey")
     if survey is None:
         return None
-    regolith = survey.get("regolith") or DEFAULT_REGOLITH.get(doc.data["body"])
-    if regolith is None:
+    if "regolith" in survey:
+        given = {k: float(v) for k, v in survey["regolith"].items()}
+        if not 0 < given["v1_m_s"] < given["v2_m_s"]:
+            raise doc.error(("survey", "regolith"), "v1_m_s must be below v2_m_s")
+        regolith = TwoLayer(**given)
+    elif doc.data["body"] in DEFAULT_REGOLITH:
+        regolith = DEFAULT_REGOLITH[doc.data["body"]]
+    else:
         raise doc.error(
             ("survey",), f"give survey.regolith: there is no default for {doc.data['body']}"
         )
-    if not 0 < regolith["v1_m_s"] < regolith["v2_m_s"]:
-        raise doc.error(("survey", "regolith"), "v1_m_s must be below v2_m_s")
-    return SurveySpec(
-        shot_spacing_m=float(survey.get("shot_spacing_m", 0.0)),
-        **{k: float(v) for k, v in regolith.items()},
-        **{k: float(v) for k, v in survey.get("thumper", {}).items()},
-    )
+    thumper = ShotSettings(**{k: float(v) for k, v in survey.get("thumper", {}).items()})
+    return SurveySpec(float(survey.get("shot_spacing_m", 0.0)), regolith, thumper)
 
 
 def _start_time(doc: Document) -> datetime | None:

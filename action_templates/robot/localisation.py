@@ -36,12 +36,13 @@ CHI2_2DOF_95 = 5.991465
 
 @dataclass(frozen=True)
 class Beacon:
-    """A beacon at ``position`` (x, y, m) the rover ranges (σ m) and sights (σ rad)."""
+    """A beacon at ``position`` (x, y, m) the rover ranges (σ m) and sights (σ rad), seen up
+    to ``max_range_m``; the figures come from the layout (``network.layout.BeaconSpec``)."""
 
     position: tuple[float, float]
-    range_sigma_m: float = 0.02
-    bearing_sigma_rad: float = math.radians(0.1)
-    max_range_m: float = 150.0
+    range_sigma_m: float
+    bearing_sigma_rad: float
+    max_range_m: float
 
     def __post_init__(self) -> None:
         if min(self.range_sigma_m, self.bearing_sigma_rad, self.max_range_m) <= 0:

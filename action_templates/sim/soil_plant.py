@@ -89,7 +89,7 @@ class PlantState:
     lateral_force_n: float = 0.0  # the size of the soil's horizontal force on the spike, N
     depth_m: float = 0.0
     #: Which of the truth's rocks still hold (False: slipped away), and what they push with.
-    rocks_holding: list[bool] = field(default_factory=list)
+    rocks_holding: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
     rock_force_n: float = 0.0  # the rocks' upward force on the spike, N
     rock_lateral_n: float = 0.0  # the size of the rocks' horizontal force on the spike, N
 
@@ -112,13 +112,14 @@ class SoilPlant:
         self.surface_gradient = np.array(surface_gradient, dtype=float)
         self._surface_origin = np.array(geophone.tip()[:2], dtype=float)
         self.config = config or PlantConfig()
-        self.state = PlantState(rocks_holding=[True] * len(truth.rocks))
+        self.state = PlantState(rocks_holding=np.ones(len(truth.rocks), dtype=bool))
         m = geophone.mass_kg
         rocks = truth.rocks
         self._rock_offsets = np.array([r.centre_m for r in rocks]).reshape(-1, 3)
         self._rock_radii = np.array([r.radius_m for r in rocks])
         self._rock_give_way = np.array([r.give_way_n for r in rocks])
         self._rock_stiffness = np.array([r.stiffness_n_m for r in rocks])
+        self._rock_centres: Vector | None = None  # world positions, from the entry point
         self._rock_damping = (
             2 * self.config.damping_ratio * np.sqrt(self._rock_stiffness * geophone.mass_kg)
         )
@@ -251,14 +252,17 @@ class SoilPlant:
         state.rock_force_n = state.rock_lateral_n = 0.0
         if state.entry_point is None:
             return
-        holding = np.array(state.rocks_holding)
+        holding = state.rocks_holding
         if not holding.any():
             return
-        centres = np.empty_like(self._rock_offsets)
-        centres[:, :2] = state.entry_point[:2] + self._rock_offsets[:, :2]
-        heights = self.surface_z + (centres[:, :2] - self._surface_origin) @ self.surface_gradient
-        centres[:, 2] = heights - self._rock_offsets[:, 2]
-        relative = centres - tip
+        if self._rock_centres is None:  # fixed in the soil once the spike has entered
+            centres = np.empty_like(self._rock_offsets)
+            centres[:, :2] = state.entry_point[:2] + self._rock_offsets[:, :2]
+            gradient = self.surface_gradient
+            heights = self.surface_z + (centres[:, :2] - self._surface_origin) @ gradient
+            centres[:, 2] = heights - self._rock_offsets[:, 2]
+            self._rock_centres = centres
+        relative = self._rock_centres - tip
         along = relative @ axis
         radial = relative - along[:, None] * axis
         rho = np.linalg.norm(radial, axis=1)
