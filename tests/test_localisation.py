@@ -143,3 +143,45 @@ def test_a_station_not_sure_enough_of_its_distance_measures_again(tmp_path: Path
     (station,) = report["stations"]
     assert station["ok"] and station["attempts"] == 2 and not station["undetected"]
     assert station["distance_bound_95_m"] <= 0.02
+
+
+def test_every_beacon_field_of_the_layout_reaches_the_rover(tmp_path: Path):
+    from action_templates.execution.network import network_robot
+
+    data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
+    data["lander"]["beacon"] = {"range_sigma_m": 0.03, "bearing_sigma_deg": 0.5, "max_range_m": 20}
+    path = tmp_path / "b.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    registry = load_registry()
+    robot = network_robot(plan_network(load_layout(path), registry), registry, seed=1)
+    try:
+        beacon = robot.beacon
+        assert (beacon.range_sigma_m, beacon.max_range_m) == (0.03, 20.0)
+        assert beacon.bearing_sigma_rad == pytest.approx(math.radians(0.5))
+        robot.scene.set_base_pose(30.0, 0.0, 0.0)  # beyond 20 m: not seen
+        assert robot.localise(5) == 0
+    finally:
+        robot.close()
+
+
+def test_the_localise_templates_samples_set_how_many_sightings_are_fused(tmp_path: Path):
+    from action_templates.execution.network import network_robot
+    from action_templates.process.base import SiteMap, Situation
+    from action_templates.process.localise import Localise
+
+    registry = load_registry()
+    plan = plan_network(load_layout(WORLDS_DIR / "apollo14_ase.yaml"), registry)
+    spreads = {}
+    for samples in (5, 80):
+        robot = network_robot(plan, registry, seed=1)
+        try:
+            robot.scene.set_base_pose(30.0, 0.0, 0.0)
+            robot.position_covariance = 0.1**2 * np.eye(2)
+            situation = Situation(robot, SiteMap({}, lambda x, y: None), {}, robot.base_pose)
+            model = Localise(Localise.Parameters(samples=samples))
+            outcome = model.execute(situation, model.feasible(situation).options[0])
+            spreads[samples] = outcome.measurements
+        finally:
+            robot.close()
+    assert (spreads[5]["sightings"], spreads[80]["sightings"]) == (5.0, 80.0)
+    assert spreads[80]["position_sigma_m"] < 0.5 * spreads[5]["position_sigma_m"]

@@ -99,3 +99,40 @@ def test_a_line_too_short_for_the_head_wave_still_fits_a_finite_layer():
     assert math.isfinite(fit.layer.v2_m_s) and math.isfinite(fit.layer.thickness_m)
     for r in receivers:
         assert fit.offset(r.name, (0.0, 0.0))[1] <= 0.0051
+
+
+def test_the_layouts_regolith_and_thumper_make_the_records(tmp_path):
+    """survey.regolith and survey.thumper act: the picks follow the given layer, the records
+    the given noise."""
+    import yaml
+
+    from action_templates.execution.network import NetworkRun, _stations
+    from action_templates.execution.self_survey import survey_network
+    from action_templates.network.layout import load_layout
+    from action_templates.paths import WORLDS_DIR
+    from action_templates.planning.planner import plan_network
+
+    results = {}
+    for v1, noise in ((80.0, 1e-7), (120.0, 1e-6)):
+        data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
+        data["survey"] = {
+            "shot_spacing_m": 10,
+            "regolith": {"v1_m_s": v1, "v2_m_s": 300, "thickness_m": 8},
+            "thumper": {"noise_m_s": noise},
+        }
+        path = tmp_path / f"s{v1}.yaml"
+        path.write_text(yaml.safe_dump(data, sort_keys=False))
+        plan = plan_network(load_layout(path), load_registry())
+        run = NetworkRun(plan, stations=_stations(plan))
+        for s in run.stations.values():
+            s.ok, s.true_xyz, s.as_built_xyz = True, s.site_xyz, s.site_xyz
+            s.covariance, s.true_depth_m, s.true_tilt_deg = ((1e-4, 0.0), (0.0, 1e-4)), 0.09, 0.1
+        results[v1] = survey_network(run, SENSOR, seed=1)
+    slow, fast = results[80.0], results[120.0]
+    assert slow.plan.truth.v1_m_s == 80.0 and fast.plan.truth.v1_m_s == 120.0
+    first = {(p.shot, p.receiver): p.time_s for p in slow.picks}
+    g1 = next(p for p in fast.picks if p.receiver == "G1" and p.shot == 0)
+    assert first[(0, "G1")] == pytest.approx(3.0 / 80.0, abs=0.002)
+    assert g1.time_s == pytest.approx(3.0 / 120.0, abs=0.002)
+    noise = [float(np.std(r["G3"][:100])) for r in (slow.records[0], fast.records[0])]
+    assert noise[1] > 5 * noise[0]
