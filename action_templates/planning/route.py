@@ -1,4 +1,4 @@
-"""Ordering the sites on a traversability graph of the terrain (networkx).
+"""Ordering the sites on a traversability graph of the terrain (SciPy's sparse graphs).
 
 The graph's nodes are the cells of a grid over the terrain (``GRAPH_STEP_M`` apart); an
 8-connected edge joins two cells when neither is steeper than ``MAX_DRIVE_SLOPE_DEG`` nor on a
@@ -15,8 +15,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import dijkstra
 
 from ..errors import PlanningError
 from ..network.layout import XY
@@ -28,6 +30,8 @@ MAX_DRIVE_SLOPE_DEG = 20.0
 BASE_ROCK_CLEARANCE_M = 0.5
 #: And this far inside the terrain's edge, m.
 BASE_EDGE_MARGIN_M = 0.5
+#: Neighbours of a cell, (di, dj): each edge of the 8-connected grid once.
+_NEIGHBOURS = ((1, 0), (0, 1), (1, 1), (1, -1))
 
 
 def can_stand(terrain: Terrain, x: float, y: float) -> bool:
@@ -51,7 +55,12 @@ class Leg:
 
 
 class TraversabilityGraph:
-    """Shortest drivable paths between points of the terrain."""
+    """Shortest drivable paths between points of the terrain.
+
+    Node ``i * len(ys) + j`` is the cell at (``xs[i]``, ``ys[j]``); an impassable cell is a
+    node without edges. ``weights`` is the symmetric sparse matrix of edge costs (m,
+    slope-weighted).
+    """
 
     def __init__(self, terrain: Terrain, step_m: float = GRAPH_STEP_M) -> None:
         spec = terrain.spec
@@ -68,70 +77,120 @@ class TraversabilityGraph:
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         slope = terrain.slope_deg(gx, gy)
         passable = (slope <= MAX_DRIVE_SLOPE_DEG) & (terrain.rock_clearance_m(gx, gy) > 0.3)
-        self.xs, self.ys, self.passable = xs, ys, passable
-        graph = nx.Graph()
-        for i in range(len(xs)):
-            for j in range(len(ys)):
-                if not passable[i, j]:
-                    continue
-                for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-                    a, b = i + di, j + dj
-                    if 0 <= a < len(xs) and 0 <= b < len(ys) and passable[a, b]:
-                        length = step_m * math.hypot(di, dj)
-                        climb = 1.0 + max(slope[i, j], slope[a, b]) / 10.0
-                        graph.add_edge((i, j), (a, b), weight=length * climb, length=length)
-        self.graph = graph
+        self.xs, self.ys, self.passable, self.step_m = xs, ys, passable, step_m
+        index = np.arange(passable.size).reshape(passable.shape)
+        rows, cols, costs = [], [], []
+        for di, dj in _NEIGHBOURS:
+            # Cells (i, j) and (i + di, j + dj) both on the grid: the slices of each end.
+            here = (slice(0, len(xs) - di), slice(max(0, -dj), len(ys) - max(0, dj)))
+            there = (slice(di, len(xs)), slice(max(0, dj), len(ys) + min(0, dj)))
+            both = passable[here] & passable[there]
+            climb = 1.0 + np.maximum(slope[here], slope[there])[both] / 10.0
+            rows.append(index[here][both])
+            cols.append(index[there][both])
+            costs.append(step_m * math.hypot(di, dj) * climb)
+        a, b, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+        size = passable.size
+        self.weights = csr_array(
+            (np.concatenate([w, w]), (np.concatenate([a, b]), np.concatenate([b, a]))),
+            shape=(size, size),
+        )
+        self._cells = np.flatnonzero(passable)
 
-    def node(self, point: XY) -> tuple[int, int]:
-        """Return the passable cell nearest to ``point``."""
-        cells = np.argwhere(self.passable)
-        if not len(cells):
+    def node(self, point: XY) -> int:
+        """Return the passable cell nearest to ``point`` (the first of equals, by index)."""
+        if not len(self._cells):
             raise PlanningError("the terrain has no drivable cell")
-        d = np.hypot(self.xs[cells[:, 0]] - point[0], self.ys[cells[:, 1]] - point[1])
-        i, j = cells[int(np.argmin(d))]
-        return int(i), int(j)
+        i, j = np.divmod(self._cells, len(self.ys))
+        d = np.hypot(self.xs[i] - point[0], self.ys[j] - point[1])
+        return int(self._cells[int(np.argmin(d))])
 
-    def path(self, start: XY, end: XY) -> tuple[tuple[XY, ...], float]:
-        """Return the drivable path between two points and its length, m."""
-        a, b = self.node(start), self.node(end)
-        try:
-            cells = nx.shortest_path(self.graph, a, b, weight="weight")
-        except (nx.NetworkXNoPath, nx.NodeNotFound):
-            raise PlanningError(
-                f"no drivable path from ({start[0]:.1f}, {start[1]:.1f}) to "
-                f"({end[0]:.1f}, {end[1]:.1f}) m"
-            ) from None
-        points = [start, *((float(self.xs[i]), float(self.ys[j])) for i, j in cells), end]
+    def xy(self, node: int) -> XY:
+        """Return the centre of a node's cell, m."""
+        i, j = divmod(node, len(self.ys))
+        return float(self.xs[i]), float(self.ys[j])
+
+    def search(self, source: int, limit: float = np.inf) -> tuple[NDArray, NDArray]:
+        """Return the costs from ``source`` to every node (inf beyond ``limit``) and each
+        node's predecessor on its cheapest path (negative for none)."""
+        costs, predecessors = dijkstra(
+            self.weights, indices=source, return_predecessors=True, limit=limit
+        )
+        return costs, predecessors
+
+    def leg(self, start: tuple[str, XY], end: tuple[str, XY], nodes: Sequence[int]) -> Leg:
+        """Return the leg from ``start`` to ``end`` (name, position) through the cells of
+        ``nodes``, its length measured along them, m."""
+        points = [start[1], *(self.xy(n) for n in nodes), end[1]]
         length = sum(math.dist(p, q) for p, q in itertools.pairwise(points))
-        return tuple(points), length
+        return Leg(start[0], end[0], tuple(points), length)
 
     def tour(self, lander: XY, sites: Sequence[tuple[str, XY]], capacity: int) -> list[Leg]:
         """Return the legs of a greedy tour visiting every site, refilling at the lander.
 
-        From each stop one Dijkstra search reaches every cell; the next site is the nearest
-        remaining one by that (slope-weighted) cost, so a tour of N sites costs N searches.
+        One search from the lander, over the whole graph, serves every leg to or from it.
+        From a site the search stops at a cost limit that grows until it takes in a
+        remaining site; the first limit is twice the straight distance to the nearest
+        one, the last the cost of going by the lander, so the nearest site by cost is
+        always found, and the search stays among the cells near the rover.
         """
-        nodes = {name: self.node(xy) for name, xy in sites}
+        names = [name for name, _ in sites]
+        targets = np.array([self.node(xy) for _, xy in sites], dtype=int)
+        home = self.node(lander)
+        from_lander, lander_tree = self.search(home)
+        target_xy = np.array([self.xy(int(n)) for n in targets]).reshape(-1, 2)
+        left = np.ones(len(sites), dtype=bool)
         legs: list[Leg] = []
-        here_name, here = "lander", lander
-        left = dict(sites)
+        at_lander = ("lander", lander)
+        here, here_node = at_lander, home
         carried = capacity
-        while left:
+        for _ in range(len(sites)):
             if carried == 0:
-                points, length = self.path(here, lander)
-                legs.append(Leg(here_name, "lander", points, length))
-                here_name, here, carried = "lander", lander, capacity
-            costs, routes = nx.single_source_dijkstra(self.graph, self.node(here), weight="weight")
-            reachable = [name for name in left if nodes[name] in costs]
-            if not reachable:
-                name = next(iter(left))
-                raise PlanningError(f"receiver {name}: no drivable path from {here_name}")
-            name = min(reachable, key=lambda n: costs[nodes[n]])
-            xy = left.pop(name)
-            cells = routes[nodes[name]]
-            points = [here, *((float(self.xs[i]), float(self.ys[j])) for i, j in cells), xy]
-            length = sum(math.dist(p, q) for p, q in itertools.pairwise(points))
-            legs.append(Leg(here_name, name, tuple(points), length))
-            here_name, here = name, xy
+                back = _tree_path(lander_tree, here_node)[::-1]
+                legs.append(self.leg(here, at_lander, back))
+                here, here_node, carried = at_lander, home, capacity
+            if here is at_lander:
+                costs, tree = from_lander, lander_tree
+            else:
+                costs, tree = self._nearby(here_node, targets[left], target_xy[left], from_lander)
+            remaining = np.flatnonzero(left)
+            reached = costs[targets[remaining]]
+            if not np.isfinite(reached).any():
+                raise PlanningError(
+                    f"receiver {names[remaining[0]]}: no drivable path from {here[0]}"
+                )
+            k = int(remaining[int(np.argmin(reached))])
+            left[k] = False
+            legs.append(self.leg(here, sites[k], _tree_path(tree, int(targets[k]))))
+            here, here_node = sites[k], int(targets[k])
             carried -= 1
         return legs
+
+    def _nearby(
+        self, source: int, targets: NDArray, target_xy: NDArray, from_lander: NDArray
+    ) -> tuple[NDArray, NDArray]:
+        """Return a search from ``source`` bounded to take in the cheapest of ``targets``
+        (cell centres ``target_xy``, m); ``from_lander`` are the costs from the lander."""
+        by_lander = from_lander[source] + from_lander[targets].min()
+        if not np.isfinite(by_lander):
+            return np.full(self.weights.shape[0], np.inf), np.full(self.weights.shape[0], -1)
+        x, y = self.xy(source)
+        straight = float(np.hypot(target_xy[:, 0] - x, target_xy[:, 1] - y).min())
+        # A path is no shorter than the straight line and climbing only adds to its cost:
+        # start a little beyond the nearest target's straight distance, and never search
+        # beyond the cost by the lander (with a margin for the sums' rounding).
+        ceiling = by_lander * (1 + 1e-9) + 1e-9
+        limit = min(ceiling, 2.0 * straight + 2.0 * self.step_m)
+        while True:
+            costs, tree = self.search(source, limit)
+            if np.isfinite(costs[targets]).any() or limit >= ceiling:
+                return costs, tree
+            limit = min(ceiling, 4.0 * limit)
+
+
+def _tree_path(predecessors: NDArray, node: int) -> list[int]:
+    """Return the nodes from a search's source to ``node`` along its predecessors."""
+    path = [node]
+    while predecessors[path[-1]] >= 0:
+        path.append(int(predecessors[path[-1]]))
+    return path[::-1]

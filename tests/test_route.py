@@ -1,0 +1,122 @@
+"""The tour against a reference: the same greedy tour by networkx's Dijkstra on the same grid."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from action_templates.errors import PlanningError
+from action_templates.network.layout import TerrainSpec
+from action_templates.network.terrain import Terrain
+from action_templates.planning.route import MAX_DRIVE_SLOPE_DEG, TraversabilityGraph
+
+
+def reference_graph(terrain: Terrain) -> tuple[nx.Graph, np.ndarray, np.ndarray, np.ndarray]:
+    """Return the 1 m grid's 8-connected drivable graph built cell by cell, its cells' x, y
+    (m) and which are passable."""
+    spec = terrain.spec
+    xs = np.arange(spec.center[0] - spec.size_m[0] / 2 + 0.5, spec.center[0] + spec.size_m[0] / 2)
+    ys = np.arange(spec.center[1] - spec.size_m[1] / 2 + 0.5, spec.center[1] + spec.size_m[1] / 2)
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    slope = terrain.slope_deg(gx, gy)
+    passable = (slope <= MAX_DRIVE_SLOPE_DEG) & (terrain.rock_clearance_m(gx, gy) > 0.3)
+    graph = nx.Graph()
+    for i, j in itertools.product(range(len(xs)), range(len(ys))):
+        for a, b in ((i + 1, j), (i, j + 1), (i + 1, j + 1), (i + 1, j - 1)):
+            if 0 <= a < len(xs) and 0 <= b < len(ys) and passable[i, j] and passable[a, b]:
+                climb = 1.0 + max(slope[i, j], slope[a, b]) / 10.0
+                graph.add_edge((i, j), (a, b), weight=math.hypot(a - i, b - j) * climb)
+    return graph, xs, ys, passable
+
+
+def reference_tour(terrain, lander, sites, capacity):
+    """Return the greedy tour as (start, end, cost) by a full Dijkstra search from every
+    stop: the nearest remaining site by cost (the first listed among equals), the lander
+    when the rack is empty."""
+    graph, xs, ys, passable = reference_graph(terrain)
+    cells = [c for c in zip(*np.nonzero(passable), strict=True) if c in graph]
+
+    def node(xy):
+        return min(cells, key=lambda c: math.hypot(xs[c[0]] - xy[0], ys[c[1]] - xy[1]))
+
+    nodes = {name: node(xy) for name, xy in sites}
+    nodes["lander"] = node(lander)
+    legs, here, left, carried = [], "lander", [name for name, _ in sites], capacity
+    while left:
+        if carried == 0:
+            legs.append(
+                (here, "lander", nx.dijkstra_path_length(graph, nodes[here], nodes["lander"]))
+            )
+            here, carried = "lander", capacity
+        costs = nx.single_source_dijkstra_path_length(graph, nodes[here])
+        name = min((n for n in left if nodes[n] in costs), key=lambda n: costs[nodes[n]])
+        legs.append((here, name, costs[nodes[name]]))
+        left.remove(name)
+        here, carried = name, carried - 1
+    return legs
+
+
+def path_cost(graph: TraversabilityGraph, path) -> float:
+    """Return a leg's cost along its cells (its first and last points are off the grid)."""
+    nodes = [graph.node(p) for p in path[1:-1]]
+    return sum(float(graph.weights[a, b]) for a, b in itertools.pairwise(nodes))
+
+
+@pytest.fixture(scope="module")
+def terrain() -> Terrain:
+    """Craters and rocks: the greedy order is not the sites' order, and detours are long."""
+    spec = TerrainSpec((60.0, 40.0), (0.0, 0.0), 0.25, 0.02, 6, 40)
+    return Terrain(spec, 7, [(0.0, 0.0)])
+
+
+def test_the_tour_matches_a_full_dijkstra_search_from_every_stop(terrain):
+    rng = np.random.default_rng(3)
+    graph = TraversabilityGraph(terrain)
+    sites = []
+    while len(sites) < 25:
+        xy = (float(rng.uniform(-28, 28)), float(rng.uniform(-18, 18)))
+        if graph.passable[graph.node(xy) // len(graph.ys), graph.node(xy) % len(graph.ys)]:
+            sites.append((f"S{len(sites)}", xy))
+    legs = graph.tour((0.0, 0.0), sites, 3)
+    expected = reference_tour(terrain, (0.0, 0.0), sites, 3)
+    assert [(leg.start, leg.end) for leg in legs] == [(a, b) for a, b, _ in expected]
+    for leg, (_, _, cost) in zip(legs, expected, strict=True):
+        assert path_cost(graph, leg.path) == pytest.approx(cost, rel=1e-12)
+        where = dict(sites) | {"lander": (0.0, 0.0)}
+        assert leg.path[0] == where[leg.start] and leg.path[-1] == where[leg.end]
+        steps = [math.dist(p, q) for p, q in itertools.pairwise(leg.path[1:-1])]
+        assert all(s == pytest.approx(1.0) or s == pytest.approx(math.sqrt(2)) for s in steps)
+        assert leg.length_m == pytest.approx(
+            sum(math.dist(p, q) for p, q in itertools.pairwise(leg.path))
+        )
+    assert sum(leg.end == "lander" for leg in legs) == 8  # 25 sites, 3 a load
+
+
+def test_a_site_walled_off_has_no_path(terrain):
+    rocks = [
+        {"center": [10.0 + 3.0 * math.cos(a), 3.0 * math.sin(a)], "radius_m": 0.6}
+        for a in np.radians(np.arange(0, 360, 10))
+    ]
+    spec = TerrainSpec((30.0, 20.0), (5.0, 0.0), 0.25, 0.0, 0, tuple(rocks))
+    graph = TraversabilityGraph(Terrain(spec, 1))
+    with pytest.raises(PlanningError, match="receiver inside: no drivable path from near"):
+        graph.tour((0.0, 0.0), [("near", (3.0, 0.0)), ("inside", (10.0, 0.0))], 4)
+
+
+def test_a_site_across_a_wall_comes_after_a_farther_one_on_this_side():
+    """A wall of rocks at x = 10 m, open north of y = 12 m: B is 4 m from A as the crow
+    flies and over 20 m by road, so C (7 m from A) comes first, and from each of A and C
+    the search must reach far beyond the straight distance to find B."""
+    wall = [{"center": [10.0, y], "radius_m": 0.4} for y in np.arange(-20.0, 12.0, 0.5)]
+    spec = TerrainSpec((60.0, 40.0), (0.0, 0.0), 0.25, 0.0, 0, tuple(wall))
+    terrain = Terrain(spec, 1)
+    sites = [("B", (12.0, 0.0)), ("C", (8.0, 7.0)), ("A", (8.0, 0.0))]
+    legs = TraversabilityGraph(terrain).tour((0.0, 0.0), sites, 4)
+    assert [leg.end for leg in legs] == ["A", "C", "B"]
+    assert legs[-1].length_m > 20.0  # C to B: 8.1 m straight
+    expected = reference_tour(terrain, (0.0, 0.0), sites, 4)
+    assert [(leg.start, leg.end) for leg in legs] == [(a, b) for a, b, _ in expected]
