@@ -29,12 +29,7 @@ def world():
 @pytest.mark.parametrize("base_yaw", [0.0, 1.2], ids=["base-straight", "base-turned"])
 def test_jacobian_matches_finite_differences_of_forward_kinematics(world, base_yaw):
     arm = Arm(world.client)
-    pybullet.resetBasePositionAndOrientation(
-        arm.body,
-        [1.0, 2.0, 0.25],
-        [0.0, 0.0, np.sin(base_yaw / 2), np.cos(base_yaw / 2)],
-        physicsClientId=world.client,
-    )
+    arm.set_base_pose([1.0, 2.0, 0.25], [0.0, 0.0, np.sin(base_yaw / 2), np.cos(base_yaw / 2)])
     rng = np.random.default_rng(4)
     for _ in range(3):
         q = READY_POSTURE + rng.uniform(-0.4, 0.4, 7)
@@ -53,6 +48,58 @@ def test_jacobian_matches_finite_differences_of_forward_kinematics(world, base_y
             numeric[3:, k] = orientation_error(r_plus, r_minus) / (2 * h)
         np.testing.assert_allclose(j, numeric, atol=2e-4)
         assert np.abs(j).max() > 0.1
+
+
+@pytest.mark.parametrize("held", [False, True], ids=["empty", "payload"])
+def test_the_arm_model_matches_pybullets_own_dynamics(world, held):
+    """The compiled chain against PyBullet's Jacobian, mass matrix and inverse dynamics
+    (queried directly), on a turned and shifted base, with and without a payload."""
+    arm = Arm(world.client)
+    arm.set_base_pose([0.4, -1.1, 0.3], [0.0, 0.0, np.sin(0.9), np.cos(0.9)])
+    payload, com = (0.27, np.array([0.01, -0.02, 0.12])) if held else (0.0, np.zeros(3))
+    arm.set_payload(payload, com)
+    rng = np.random.default_rng(11)
+    lower, upper = arm.joint_limits()
+    client = world.client
+    _, base_orientation = pybullet.getBasePositionAndOrientation(arm.body, physicsClientId=client)
+    turn = np.array(pybullet.getMatrixFromQuaternion(base_orientation)).reshape(3, 3)
+    for _ in range(5):
+        q, dq = rng.uniform(0.9 * lower, 0.9 * upper), rng.normal(0.0, 1.0, 7)
+        arm.reset(q, dq)
+        position, orientation, jacobian, mass, bias, twist = arm.terms(q, dq, TIP)
+        linear, angular = pybullet.calculateJacobian(
+            arm.body, 6, TIP.tolist(), q.tolist(), [0.0] * 7, [0.0] * 7, physicsClientId=client
+        )
+        expected = np.vstack([turn @ np.array(linear), turn @ np.array(angular)])
+        np.testing.assert_allclose(jacobian, expected, atol=1e-12)
+        np.testing.assert_allclose(
+            mass,
+            pybullet.calculateMassMatrix(arm.body, q.tolist(), physicsClientId=client),
+            atol=1e-12,
+        )
+        inverse = pybullet.calculateInverseDynamics(
+            arm.body, q.tolist(), dq.tolist(), [0.0] * 7, physicsClientId=client
+        )
+        weight = np.zeros(7)
+        if held:  # the payload's weight, through PyBullet's Jacobian at its centre of mass
+            linear, _ = pybullet.calculateJacobian(
+                arm.body,
+                6,
+                com.tolist(),
+                q.tolist(),
+                [0.0] * 7,
+                [0.0] * 7,
+                physicsClientId=client,
+            )
+            weight = (turn @ np.array(linear)).T @ np.array([0.0, 0.0, payload * 9.80665])
+        np.testing.assert_allclose(bias, np.array(inverse) + weight, atol=1e-10)
+        np.testing.assert_allclose(twist, jacobian @ dq, atol=1e-12)
+        state = pybullet.getLinkState(
+            arm.body, 6, computeForwardKinematics=True, physicsClientId=client
+        )
+        flange = np.array(pybullet.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        np.testing.assert_allclose(position, np.array(state[4]) + flange @ TIP, atol=1e-6)
+        assert abs(abs(float(np.dot(orientation, state[5]))) - 1.0) < 1e-6
 
 
 def test_bias_torque_holds_the_arm_still(world):

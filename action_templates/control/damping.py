@@ -1,35 +1,101 @@
-"""Cartesian damping by double diagonalisation (Albu-Schäffer, Ott, Frese, Hirzinger 2003).
+"""The Cartesian inertia and damping by double diagonalisation (Albu-Schäffer, Ott, Frese,
+Hirzinger 2003).
 
 With the Cartesian inertia Λ = (J M⁻¹ Jᵀ)⁻¹ (kg, kg·m²) and the stiffness K, solve the
 generalised eigenproblem K v = λ Λ v. Its eigenvectors V satisfy Vᵀ Λ V = I and
 Vᵀ K V = diag(λ), so with Q = V⁻¹: Λ = Qᵀ Q, K = Qᵀ diag(λ) Q, and the damping
 D = Qᵀ diag(2 ξ √λ) Q makes every mode of the spring-mass system Λ ẍ + D ẋ + K x = 0
-damped with ratio ξ.
+damped with ratio ξ. It is solved through a factor Λ = F Fᵀ: with
+F⁻¹ K F⁻ᵀ = U diag(λ) Uᵀ, V = F⁻ᵀ U and D = F U diag(2 ξ √λ) Uᵀ Fᵀ. The controllers take
+F from the Cholesky factor of the mobility J M⁻¹ Jᵀ = L Lᵀ, so Λ = L⁻ᵀ L⁻¹ and F = L⁻ᵀ,
+F⁻¹ = Lᵀ: one factorisation a step for both Λ and D.
+
+Compiled with numba (cached on disk) for the 1 kHz loop; callable from Python alike.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
+
+from .small_linalg import cholesky, cholesky_solve, lower_inverse, symmetric_eigen
 
 Vector = NDArray[np.float64]
 
-
-def cartesian_inertia(jacobian: Vector, mass_matrix: Vector, rcond: float = 1e-6) -> Vector:
-    """Return Λ = (J M⁻¹ Jᵀ)⁻¹ by Cholesky, pseudo-inverted near singularities."""
-    inverse_inertia = jacobian @ np.linalg.solve(mass_matrix, jacobian.T)
-    try:
-        factor = scipy.linalg.cho_factor(inverse_inertia)
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(inverse_inertia, rcond=rcond, hermitian=True)
-    if np.min(np.abs(np.diag(factor[0]))) ** 2 < rcond * np.max(np.diag(inverse_inertia)):
-        return np.linalg.pinv(inverse_inertia, rcond=rcond, hermitian=True)
-    return scipy.linalg.cho_solve(factor, np.eye(inverse_inertia.shape[0]))
+#: Below this ratio of the mobility's smallest to largest pivot the arm counts as singular.
+SINGULAR_RCOND = 1e-6
 
 
+@numba.njit(cache=True)
+def operational_inertia(
+    jacobian: Vector, mass_matrix: Vector
+) -> tuple[Vector, Vector, Vector, Vector, bool]:
+    """Return M⁻¹ Jᵀ, Λ, a factor F with Λ = F Fᵀ and F⁻¹, and whether the arm is regular.
+
+    Near a singularity (the mobility's Cholesky fails, or its squared smallest pivot falls
+    below ``SINGULAR_RCOND`` × its largest diagonal entry) Λ is the mobility's
+    pseudo-inverse and F is not formed (zeros).
+    """
+    n, dof = jacobian.shape
+    factor = np.empty((dof, dof))
+    if not cholesky(mass_matrix, factor):
+        raise ValueError("the joint-space inertia is not positive definite")
+    mobility_t = np.empty((dof, n))
+    cholesky_solve(factor, np.ascontiguousarray(jacobian.T), mobility_t)
+    mobility = jacobian @ mobility_t
+    root = np.empty((n, n))
+    regular = cholesky(mobility, root)
+    if regular:
+        smallest, largest = np.inf, 0.0
+        for i in range(n):
+            smallest = min(smallest, root[i, i] * root[i, i])
+            largest = max(largest, mobility[i, i])
+        regular = smallest >= SINGULAR_RCOND * largest
+    if not regular:
+        inertia = np.ascontiguousarray(np.linalg.pinv(mobility, SINGULAR_RCOND))
+        return mobility_t, inertia, np.zeros((n, n)), np.zeros((n, n)), False
+    inverse = np.empty((n, n))
+    lower_inverse(root, inverse)
+    inertia = np.ascontiguousarray(inverse.T) @ inverse
+    return mobility_t, inertia, np.ascontiguousarray(inverse.T), np.ascontiguousarray(root.T), True
+
+
+@numba.njit(cache=True)
+def cartesian_inertia(jacobian: Vector, mass_matrix: Vector) -> Vector:
+    """Return Λ = (J M⁻¹ Jᵀ)⁻¹, pseudo-inverted near singularities."""
+    return operational_inertia(jacobian, mass_matrix)[1]
+
+
+@numba.njit(cache=True)
+def damping_from_factor(
+    stiffness: Vector, factor: Vector, factor_inverse: Vector, ratio: float, modes: Vector
+) -> Vector:
+    """Return D for Λ = F Fᵀ (module doc); ``modes`` (orthogonal, n × n) is a warm start for
+    the eigenvectors U and leaves holding them."""
+    reduced = factor_inverse @ stiffness @ np.ascontiguousarray(factor_inverse.T)
+    eigenvalues = symmetric_eigen(reduced, modes)
+    shape = factor @ modes
+    n = eigenvalues.size
+    damping = np.empty((n, n))
+    for i in range(n):
+        for j in range(i, n):
+            total = 0.0
+            for k in range(n):
+                total += shape[i, k] * shape[j, k] * math.sqrt(max(eigenvalues[k], 0.0))
+            damping[i, j] = damping[j, i] = 2.0 * ratio * total
+    return damping
+
+
+@numba.njit(cache=True)
 def double_diagonal_damping(stiffness: Vector, inertia: Vector, damping_ratio: float) -> Vector:
-    """Return D with damping ratio ξ on every mode of (Λ, K)."""
-    eigenvalues, vectors = scipy.linalg.eigh(stiffness, inertia)
-    q = np.linalg.inv(vectors)
-    return q.T @ np.diag(2.0 * damping_ratio * np.sqrt(np.clip(eigenvalues, 0.0, None))) @ q
+    """Return D with damping ratio ξ on every mode of (Λ, K), from Λ itself."""
+    n = inertia.shape[0]
+    factor = np.empty((n, n))
+    if not cholesky(inertia, factor):
+        raise ValueError("the Cartesian inertia is not positive definite")
+    inverse = np.empty((n, n))
+    lower_inverse(factor, inverse)
+    return damping_from_factor(stiffness, factor, inverse, damping_ratio, np.eye(n))

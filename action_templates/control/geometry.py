@@ -1,15 +1,21 @@
-"""Quaternion helpers (x, y, z, w order, as PyBullet uses) and the orientation error."""
+"""Quaternion helpers (x, y, z, w order, as PyBullet uses) and the orientation error.
+
+The ones a control step calls are compiled with numba (cached on disk), callable from Python
+and from the compiled controllers alike.
+"""
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 Vector = NDArray[np.float64]
 
 
+@numba.njit(cache=True)
 def cross(a: Vector, b: Vector) -> Vector:
     """Return the cross product of two 3-vectors (numpy's general ``cross`` is ~20× slower)."""
     return np.array(
@@ -17,6 +23,7 @@ def cross(a: Vector, b: Vector) -> Vector:
     )
 
 
+@numba.njit(cache=True)
 def quat_multiply(a: Vector, b: Vector) -> Vector:
     """Return the Hamilton product a ⊗ b."""
     ax, ay, az, aw = a
@@ -31,11 +38,13 @@ def quat_multiply(a: Vector, b: Vector) -> Vector:
     )
 
 
+@numba.njit(cache=True)
 def quat_conjugate(q: Vector) -> Vector:
     """Return the inverse of a unit quaternion."""
     return np.array([-q[0], -q[1], -q[2], q[3]])
 
 
+@numba.njit(cache=True)
 def quat_to_matrix(q: Vector) -> Vector:
     """Return the rotation matrix of a unit quaternion."""
     x, y, z, w = q
@@ -48,6 +57,37 @@ def quat_to_matrix(q: Vector) -> Vector:
     )
 
 
+@numba.njit(cache=True)
+def matrix_to_quat(rotation: Vector) -> Vector:
+    """Return the unit quaternion (x, y, z, w, w ≥ 0) of a rotation matrix (Shepperd 1978)."""
+    m = rotation
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = np.array(
+            [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
+        )
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = np.array(
+            [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+        )
+    elif m[1, 1] > m[2, 2]:
+        s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
+        q = np.array(
+            [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+        )
+    else:
+        s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
+        q = np.array(
+            [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
+        )
+    if q[3] < 0.0:
+        q = -q
+    return q / np.linalg.norm(q)
+
+
+@numba.njit(cache=True)
 def orientation_error(current: Vector, desired: Vector) -> Vector:
     """Return the orientation error in the world frame, rad (≈ rotation vector for small errors).
 

@@ -27,9 +27,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
-from .damping import cartesian_inertia, double_diagonal_damping
+from .damping import damping_from_factor, operational_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .geometry import orientation_error
 from .state import CartesianTarget, ControlOutput, RobotState, Vector
@@ -53,34 +54,83 @@ class ImpedanceGains:
 
     @property
     def stiffness(self) -> Vector:
-        """Return the 6 × 6 diagonal K_x."""
-        return np.diag([*self.translational_n_m, *self.rotational_nm_rad])
+        """Return the diagonal of K_x (N/m, N·m/rad)."""
+        return np.array([*self.translational_n_m, *self.rotational_nm_rad])
 
 
-def nullspace_torque(
-    state: RobotState, inertia: Vector, posture: Vector, stiffness: float, damping: float
-) -> Vector:
-    """Return Nᵀ (k (q₀ − q) − d q̇), with the dynamically consistent projector N."""
-    j, m = state.jacobian, state.mass_matrix
-    j_bar = np.linalg.solve(m, j.T) @ inertia
-    projector_t = np.eye(j.shape[1]) - j.T @ j_bar.T
-    return projector_t @ (stiffness * (posture - state.q) - damping * state.dq)
-
-
-def joint_torque(
-    state: RobotState,
+@numba.njit(cache=True)
+def task_torque(
+    jacobian: Vector,
+    bias_torque: Vector,
+    q: Vector,
+    dq: Vector,
     wrench: Vector,
     inertia: Vector,
+    mobility_t: Vector,
     posture: Vector,
     nullspace_stiffness: float,
     nullspace_damping: float,
 ) -> Vector:
-    """Return τ = Jᵀ f + τ_null + τ_bias for a task wrench f (N, N·m)."""
-    return (
-        state.jacobian.T @ wrench
-        + nullspace_torque(state, inertia, posture, nullspace_stiffness, nullspace_damping)
-        + state.bias_torque
+    """Return τ = Jᵀ f + Nᵀ (k (q₀ − q) − d q̇) + τ_bias for a task wrench f (N, N·m), with
+    the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ (``mobility_t`` is
+    M⁻¹ Jᵀ): Nᵀ h = h − Jᵀ Λ (M⁻¹ Jᵀ)ᵀ h."""
+    hold = nullspace_stiffness * (posture - q) - nullspace_damping * dq
+    through_task = inertia @ (np.ascontiguousarray(mobility_t.T) @ hold)
+    return jacobian.T @ (wrench - through_task) + hold + bias_torque
+
+
+@numba.njit(cache=True)
+def impedance_torque(
+    jacobian: Vector,
+    mass_matrix: Vector,
+    bias_torque: Vector,
+    q: Vector,
+    dq: Vector,
+    position: Vector,
+    orientation: Vector,
+    twist: Vector,
+    target_position: Vector,
+    target_orientation: Vector,
+    target_velocity: Vector,
+    target_acceleration: Vector,
+    stiffness: Vector,
+    damping_ratio: float,
+    modes: Vector,
+    posture: Vector,
+    nullspace_stiffness: float,
+    nullspace_damping: float,
+    feed_z: float,
+) -> tuple[Vector, float]:
+    """Return eq. 1's joint torques and its spring's vertical force (N) for one step
+    (module doc); ``stiffness`` is K_x's diagonal, ``feed_z`` f_d,3 (N), ``modes`` the
+    damping design's eigenvectors, a warm start kept from step to step."""
+    error = np.empty(6)
+    error[:3] = position - target_position
+    error[3:] = orientation_error(orientation, target_orientation)
+    velocity_error = twist.copy()
+    velocity_error[:3] -= target_velocity
+    mobility_t, inertia, factor, factor_inverse, regular = operational_inertia(
+        jacobian, mass_matrix
     )
+    if not regular:
+        raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
+    damping = damping_from_factor(np.diag(stiffness), factor, factor_inverse, damping_ratio, modes)
+    spring = -stiffness * error
+    wrench = spring - damping @ velocity_error + inertia[:, :3] @ target_acceleration
+    wrench[2] += feed_z
+    torque = task_torque(
+        jacobian,
+        bias_torque,
+        q,
+        dq,
+        wrench,
+        inertia,
+        mobility_t,
+        posture,
+        nullspace_stiffness,
+        nullspace_damping,
+    )
+    return torque, spring[2]
 
 
 @dataclass
@@ -90,6 +140,11 @@ class ImpedanceController:
     posture: Vector
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     feed_forward: SoilFeedForward | AdaptiveFeedForward | None = None
+    _stiffness: Vector = field(init=False, repr=False)
+    _modes: Vector = field(default_factory=lambda: np.eye(6), init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._stiffness = self.gains.stiffness
 
     @property
     def name(self) -> str:
@@ -99,37 +154,36 @@ class ImpedanceController:
 
     def reset(self) -> None:
         """Start the feed-forward's estimate again, if it has one."""
+        self._modes[:] = np.eye(6)
         if self.feed_forward is not None:
             self.feed_forward.reset()
 
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
         del dt
-        error = np.concatenate(
-            [
-                state.position - target.position,
-                orientation_error(state.orientation, target.orientation),
-            ]
-        )
-        velocity_error = state.twist - np.concatenate([target.velocity, np.zeros(3)])
-        inertia = cartesian_inertia(state.jacobian, state.mass_matrix)
-        damping = double_diagonal_damping(self.gains.stiffness, inertia, self.gains.damping_ratio)
-        spring = -self.gains.stiffness @ error
-        wrench = (
-            spring
-            - damping @ velocity_error
-            + inertia[:, :3] @ target.acceleration  # the tracking form: Λ ẍ_d
-        )
         feed_z = 0.0
         if self.feed_forward is not None:
             feed_z = self.feed_forward.force_z(target.position[2], state)
-            wrench[2] += feed_z
-        torque = joint_torque(
-            state,
-            wrench,
-            inertia,
+        gains = self.gains
+        torque, spring_z = impedance_torque(
+            state.jacobian,
+            state.mass_matrix,
+            state.bias_torque,
+            state.q,
+            state.dq,
+            state.position,
+            state.orientation,
+            state.twist,
+            target.position,
+            target.orientation,
+            target.velocity,
+            target.acceleration,
+            self._stiffness,
+            gains.damping_ratio,
+            self._modes,
             self.posture,
-            self.gains.nullspace_stiffness_nm_rad,
-            self.gains.nullspace_damping_nms_rad,
+            gains.nullspace_stiffness_nm_rad,
+            gains.nullspace_damping_nms_rad,
+            feed_z,
         )
-        return ControlOutput(torque, feed_forward_z=feed_z, spring_z=float(spring[2]))
+        return ControlOutput(torque, feed_forward_z=feed_z, spring_z=spring_z)

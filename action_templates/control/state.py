@@ -10,14 +10,15 @@ from numpy.typing import NDArray
 Vector = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class RobotState:
     """The arm at one instant, with the tool point's pose and its Jacobian.
 
     ``jacobian`` is 6 × n, linear rows over angular rows, for the tool point (m/rad per rad);
     ``bias_torque`` (N·m) holds gravity, Coriolis and centrifugal torques and the known
-    payload's weight: the torque that keeps the arm where it is. ``tool_force_z`` is the
-    vertical force the wrist's sensor reads, tared for the payload (N, up positive).
+    payload's weight: the torque that keeps the arm where it is; ``twist`` is the tool's
+    linear and angular velocity J q̇ (m/s, rad/s). ``tool_force_z`` is the vertical force
+    the wrist's sensor reads, tared for the payload (N, up positive).
     """
 
     q: Vector
@@ -27,12 +28,8 @@ class RobotState:
     jacobian: Vector
     mass_matrix: Vector
     bias_torque: Vector
+    twist: Vector
     tool_force_z: float = 0.0
-
-    @property
-    def twist(self) -> Vector:
-        """Return the tool's linear and angular velocity (m/s, rad/s)."""
-        return self.jacobian @ self.dq
 
 
 @dataclass(frozen=True)

@@ -20,11 +20,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
-from .damping import cartesian_inertia
+from .damping import operational_inertia
 from .geometry import orientation_error
-from .impedance import joint_torque
+from .impedance import task_torque
 from .state import CartesianTarget, ControlOutput, RobotState, Vector
 
 
@@ -43,34 +44,77 @@ class StateSpaceController:
 
     def reset(self) -> None:
         """Clear the integral of the pose error."""
-        self._integral = np.zeros(6)
+        self._integral[:] = 0.0
 
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
-        w = self.bandwidth_rad_s
-        error = np.concatenate(
-            [
-                target.position - state.position,
-                -orientation_error(state.orientation, target.orientation),
-            ]
-        )
-        limit = self.integral_limit
-        self._integral = np.clip(self._integral + error * dt, -limit, limit)
-        reference = np.concatenate([target.velocity, np.zeros(3)])
-        acceleration = (
-            np.concatenate([target.acceleration, np.zeros(3)])
-            + 3 * w * (reference - state.twist)
-            + 3 * w * w * error
-            + w**3 * self._integral
-        )
-        inertia = cartesian_inertia(state.jacobian, state.mass_matrix)
-        wrench = inertia @ acceleration
-        torque = joint_torque(
-            state,
-            wrench,
-            inertia,
+        torque, spring_z = state_space_torque(
+            state.jacobian,
+            state.mass_matrix,
+            state.bias_torque,
+            state.q,
+            state.dq,
+            state.position,
+            state.orientation,
+            state.twist,
+            target.position,
+            target.orientation,
+            target.velocity,
+            target.acceleration,
+            self._integral,
+            dt,
+            self.integral_limit,
+            self.bandwidth_rad_s,
             self.posture,
             self.nullspace_stiffness_nm_rad,
             self.nullspace_damping_nms_rad,
         )
-        return ControlOutput(torque, spring_z=float(wrench[2]))
+        return ControlOutput(torque, spring_z=spring_z)
+
+
+@numba.njit(cache=True)
+def state_space_torque(
+    jacobian: Vector,
+    mass_matrix: Vector,
+    bias_torque: Vector,
+    q: Vector,
+    dq: Vector,
+    position: Vector,
+    orientation: Vector,
+    twist: Vector,
+    target_position: Vector,
+    target_orientation: Vector,
+    target_velocity: Vector,
+    target_acceleration: Vector,
+    integral: Vector,
+    dt: float,
+    integral_limit: float,
+    bandwidth: float,
+    posture: Vector,
+    nullspace_stiffness: float,
+    nullspace_damping: float,
+) -> tuple[Vector, float]:
+    """Return the joint torques and the task wrench's vertical force (N) for one step,
+    advancing the error's ``integral`` in place (module doc)."""
+    w = bandwidth
+    error = np.empty(6)
+    error[:3] = target_position - position
+    error[3:] = -orientation_error(orientation, target_orientation)
+    integral[:] = np.minimum(np.maximum(integral + error * dt, -integral_limit), integral_limit)
+    acceleration = 3 * w * w * error + w**3 * integral - 3 * w * twist
+    acceleration[:3] += target_acceleration + 3 * w * target_velocity
+    mobility_t, inertia, _, _, _ = operational_inertia(jacobian, mass_matrix)
+    wrench = inertia @ acceleration
+    torque = task_torque(
+        jacobian,
+        bias_torque,
+        q,
+        dq,
+        wrench,
+        inertia,
+        mobility_t,
+        posture,
+        nullspace_stiffness,
+        nullspace_damping,
+    )
+    return torque, wrench[2]

@@ -12,6 +12,7 @@ import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
+from ..control.chain import SerialChain, chain_terms
 from ..control.geometry import orientation_error
 from ..control.state import RobotState
 
@@ -51,10 +52,75 @@ class Arm:
         self._inertial_rotation = np.array(
             pybullet.getMatrixFromQuaternion(info[4], physicsClientId=client)
         ).reshape(3, 3)
+        self.model = self._serial_chain()
+        self._base_position, self._base_rotation = self._read_base_pose()
         self.payload_mass_kg = 0.0
         self.payload_com_link_m = np.zeros(3)
         self.gravity_m_s2 = -float(
             pybullet.getPhysicsEngineParameters(physicsClientId=client)["gravityAccelerationZ"]
+        )
+
+    def _serial_chain(self) -> SerialChain:
+        """Return the arm's kinematics and inertias as PyBullet holds them.
+
+        PyBullet gives each joint's frame relative to its parent's centre-of-mass frame
+        (the base's pose is that frame's) and each link's inertia as a diagonal in a
+        principal frame placed in the link frame."""
+        client = self.client
+        n = len(self.joints)
+        joint_rotation, joint_position = np.empty((n, 3, 3)), np.empty((n, 3))
+        axis, mass = np.empty((n, 3)), np.empty(n)
+        com, inertia = np.empty((n, 3)), np.empty((n, 3, 3))
+        frames = {-1: (np.eye(3), np.zeros(3))}  # each link's centre-of-mass frame in it
+        for j in self.joints:
+            info = pybullet.getJointInfo(self.body, j, physicsClientId=client)
+            parent_rotation, parent_com = frames[info[16]]
+            joint_position[j] = parent_com + parent_rotation @ np.array(info[14])
+            # PyBullet reports the joint frame's orientation inverted (checked in the tests).
+            joint_rotation[j] = parent_rotation @ _matrix(info[15]).T
+            axis[j] = np.array(info[13]) / np.linalg.norm(info[13])
+            dynamics = pybullet.getDynamicsInfo(self.body, j, physicsClientId=client)
+            principal = _matrix(dynamics[4])
+            mass[j], com[j] = dynamics[0], dynamics[3]
+            inertia[j] = principal @ np.diag(dynamics[2]) @ principal.T
+            frames[j] = (principal, com[j])
+        return SerialChain(joint_rotation, joint_position, axis, mass, com, inertia)
+
+    def _read_base_pose(self) -> tuple[Vector, Vector]:
+        position, orientation = pybullet.getBasePositionAndOrientation(
+            self.body, physicsClientId=self.client
+        )
+        return np.array(position), _matrix(orientation)
+
+    def set_base_pose(self, position: Vector, orientation: Vector) -> None:
+        """Put the arm's base at a world position (m) and quaternion (x, y, z, w)."""
+        pybullet.resetBasePositionAndOrientation(
+            self.body, list(position), list(orientation), physicsClientId=self.client
+        )
+        self._base_position, self._base_rotation = self._read_base_pose()
+
+    def terms(
+        self, q: Vector, dq: Vector, point_link: Vector
+    ) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector]:
+        """Return a link-7 point's world position and link 7's quaternion, the point's
+        Jacobian, M(q), the bias torque with the payload's weight, and the point's twist
+        (:func:`~..control.chain.chain_terms`)."""
+        model = self.model
+        return chain_terms(
+            model.joint_rotation,
+            model.joint_position,
+            model.axis,
+            model.mass,
+            model.com,
+            model.inertia,
+            q,
+            dq,
+            self._base_position,
+            self._base_rotation,
+            point_link,
+            self.payload_mass_kg,
+            self.payload_com_link_m,
+            self.gravity_m_s2,
         )
 
     @property
@@ -105,47 +171,15 @@ class Arm:
 
     def jacobian(self, q: Vector, point_link: Vector) -> Vector:
         """Return the 6 × n Jacobian (linear over angular rows) of a point in link 7's frame."""
-        zeros = [0.0] * self.dof
-        linear, angular = pybullet.calculateJacobian(
-            self.body,
-            self.flange_link,
-            [float(v) for v in point_link],
-            [float(v) for v in q],
-            zeros,
-            zeros,
-            physicsClientId=self.client,
-        )
-        # PyBullet gives the Jacobian in the base frame (checked against finite differences
-        # with a turned base in the tests): rotate it into the world frame.
-        _, base_orientation = pybullet.getBasePositionAndOrientation(
-            self.body, physicsClientId=self.client
-        )
-        rotation = np.array(pybullet.getMatrixFromQuaternion(base_orientation)).reshape(3, 3)
-        return np.vstack([rotation @ np.array(linear), rotation @ np.array(angular)])
+        return self.terms(q, np.zeros(self.dof), point_link)[2]
 
     def mass_matrix(self, q: Vector) -> Vector:
         """Return the joint-space inertia M(q), kg·m²."""
-        return np.array(
-            pybullet.calculateMassMatrix(
-                self.body, [float(v) for v in q], physicsClientId=self.client
-            )
-        )
+        return self.terms(q, np.zeros(self.dof), np.zeros(3))[3]
 
     def bias_torque(self, q: Vector, dq: Vector) -> Vector:
         """Return gravity, Coriolis and centrifugal torques, plus the payload's weight, N·m."""
-        torque = np.array(
-            pybullet.calculateInverseDynamics(
-                self.body,
-                [float(v) for v in q],
-                [float(v) for v in dq],
-                [0.0] * self.dof,
-                physicsClientId=self.client,
-            )
-        )
-        if self.payload_mass_kg > 0.0:
-            j = self.jacobian(q, self.payload_com_link_m)
-            torque += j[:3].T @ np.array([0.0, 0.0, self.payload_mass_kg * self.gravity_m_s2])
-        return torque
+        return self.terms(q, dq, np.zeros(3))[4]
 
     def set_payload(self, mass_kg: float, com_link_m: Vector) -> None:
         """Declare a tool of ``mass_kg`` with its centre of mass in link 7's frame (m)."""
@@ -164,18 +198,13 @@ class Arm:
         state is in the believed world); ``tool_force_z`` is the wrist sensor's reading (N).
         """
         q, dq = self.joint_state()
-        position, orientation = self.point_pose(tool_point_link)
+        position, orientation, jacobian, mass_matrix, bias, twist = self.terms(
+            q, dq, tool_point_link
+        )
         if offset is not None:
             position = position - offset
         return RobotState(
-            q=q,
-            dq=dq,
-            position=position,
-            orientation=orientation,
-            jacobian=self.jacobian(q, tool_point_link),
-            mass_matrix=self.mass_matrix(q),
-            bias_torque=self.bias_torque(q, dq),
-            tool_force_z=tool_force_z,
+            q, dq, position, orientation, jacobian, mass_matrix, bias, twist, tool_force_z
         )
 
     def apply_torque(self, torque: Vector) -> None:
@@ -211,15 +240,14 @@ class Arm:
         q = np.asarray(self.seed_posture(position) if rest is None else rest, dtype=float)
         lower, upper = self.joint_limits()
         lower, upper = lower + 1e-3, upper - 1e-3
+        still = np.zeros(self.dof)
         for _ in range(400):
-            self.reset(q)
-            current, current_orientation = self.point_pose(point_link)
+            current, current_orientation, j, *_ = self.terms(q, still, point_link)
             error = np.concatenate(
                 [position - current, -orientation_error(current_orientation, orientation)]
             )
             if np.linalg.norm(error[:3]) < 1e-6 and np.linalg.norm(error[3:]) < 1e-5:
                 break
-            j = self.jacobian(q, point_link)
             step = j.T @ np.linalg.solve(j @ j.T + 2.5e-3 * np.eye(6), error)
             norm = float(np.linalg.norm(step))
             if norm > 0.3:  # far from the goal the linearisation is poor: small steps
@@ -227,3 +255,8 @@ class Arm:
             q = np.clip(q + step, lower, upper)
         self.reset(q)
         return q
+
+
+def _matrix(quaternion) -> Vector:
+    """Return the rotation matrix of a PyBullet quaternion (x, y, z, w)."""
+    return np.array(pybullet.getMatrixFromQuaternion(quaternion)).reshape(3, 3)

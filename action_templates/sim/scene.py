@@ -149,12 +149,7 @@ class DeploymentScene:
     def set_base_pose(self, x: float, y: float, yaw: float) -> None:
         """Move the rover (and the arm and rack with it) to a true ground pose."""
         self.base_pose = (x, y, yaw)
-        pybullet.resetBasePositionAndOrientation(
-            self.arm.body,
-            [x, y, DECK_HEIGHT_M + self.height_at(x, y)],
-            yaw_quaternion(yaw).tolist(),
-            physicsClientId=self.world.client,
-        )
+        self.arm.set_base_pose([x, y, DECK_HEIGHT_M + self.height_at(x, y)], yaw_quaternion(yaw))
         for name, slot in self.rack.items():
             geophone = self.geophones[name]
             pybullet.removeConstraint(geophone.rack_hold, physicsClientId=self.world.client)

@@ -43,20 +43,24 @@ truth model:
 
 The truth law is the plant's own (:class:`PlantTruth`); it differs from any model a
 controller uses by a seeded mismatch and the plant never reads the controller's model.
+
+Every step's arithmetic is one compiled call (:func:`soil_reaction`, numba, cached on
+disk); all its forces are summed into one force at the housing's frame origin and one
+torque, two PyBullet calls a step.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+import numba
 import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
-from ..control.geometry import cross
 from ..soil.plant_truth import PlantTruth
-from ..soil.rocks import spike_distance
+from ..soil.rocks import spike_point_distance
 from .geophone import Geophone
 
 Vector = NDArray[np.float64]
@@ -74,24 +78,110 @@ class PlantConfig:
 #: Soil layers along the spike's length for the lateral reaction.
 LAYERS = 24
 
+# The compiled step's arrays. Constants: the site's surface, the spike, the soil's springs.
+(
+    SURFACE_Z,
+    GRADIENT_X,
+    GRADIENT_Y,
+    ORIGIN_X,
+    ORIGIN_Y,
+    TIP_Z,
+    SPIKE_LENGTH,
+    VERTICAL_STIFFNESS,
+    VERTICAL_DAMPING,
+    SUBGRADE,
+    DAMPING_RATIO,
+    MASS,
+    ROCKING_INERTIA,
+    SPIN_DAMPING,
+    SPIKE_RADIUS,
+    TIP_HALF_ANGLE,
+    SHAPE_LENGTH,
+) = range(17)
+# The soil's memory: the hole's plastic depth, whether the spike has entered (1.0), the
+# entry point on the surface and the entry axis.
+HOLE, ENTERED, ENTRY_POINT, ENTRY_AXIS = 0, 1, 2, 5
+MEMORY = 8
+# Each rock: offset of its centre from the entry point (x, y, depth), radius, give-way force,
+# stiffness, damping.
+ROCK_OFFSET, ROCK_RADIUS, ROCK_GIVE_WAY, ROCK_STIFFNESS, ROCK_DAMPING = 0, 3, 4, 5, 6
+ROCK_FIELDS = 7
+# What the step did: whether it acted (1.0), the force (at the housing's origin) and torque,
+# then the figures a trace records.
+(
+    ACTED,
+    FORCE,
+    TORQUE,
+    DEPTH,
+    SPIKE_FORCE,
+    HOUSING_FORCE,
+    LATERAL_FORCE,
+    ROCK_FORCE,
+    ROCK_LATERAL,
+) = (0, 1, 4, 7, 8, 9, 10, 11, 12)
+REPORT = 13
 
-@dataclass
+
 class PlantState:
-    """The soil's memory of the spike: plastic depth, the hole's centre line (where the
-    spike entered: a point on the surface and the axis) and each layer's gap (m)."""
+    """The soil's memory of the spike and the last step's forces (m, N), held in the
+    arrays the compiled step reads and writes."""
 
-    hole_depth_m: float = 0.0
-    entry_point: Vector | None = None
-    entry_axis: Vector | None = None
-    gaps_m: Vector = field(default_factory=lambda: np.zeros(LAYERS))
-    vertical_force_n: float = 0.0  # the soil's upward force on the spike, N
-    housing_force_n: float = 0.0  # the surface's upward force on the housing, N
-    lateral_force_n: float = 0.0  # the size of the soil's horizontal force on the spike, N
-    depth_m: float = 0.0
-    #: Which of the truth's rocks still hold (False: slipped away), and what they push with.
-    rocks_holding: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
-    rock_force_n: float = 0.0  # the rocks' upward force on the spike, N
-    rock_lateral_n: float = 0.0  # the size of the rocks' horizontal force on the spike, N
+    def __init__(self, rocks: int) -> None:
+        self.memory = np.zeros(MEMORY)
+        #: Each layer's gap around the hole's centre line, m.
+        self.gaps_m = np.zeros(LAYERS)
+        #: Which of the truth's rocks still hold (False: slipped away).
+        self.rocks_holding = np.ones(rocks, dtype=np.bool_)
+        self.report = np.zeros(REPORT)
+
+    @property
+    def hole_depth_m(self) -> float:
+        """Return the plastic hole's depth, m."""
+        return float(self.memory[HOLE])
+
+    @hole_depth_m.setter
+    def hole_depth_m(self, depth_m: float) -> None:
+        self.memory[HOLE] = depth_m
+
+    @property
+    def entry_point(self) -> Vector | None:
+        """Return where the spike entered the surface (m), or None before it did."""
+        return self.memory[ENTRY_POINT : ENTRY_POINT + 3] if self.memory[ENTERED] else None
+
+    @property
+    def entry_axis(self) -> Vector | None:
+        """Return the spike's axis as it entered, or None before it did."""
+        return self.memory[ENTRY_AXIS : ENTRY_AXIS + 3] if self.memory[ENTERED] else None
+
+    @property
+    def depth_m(self) -> float:
+        """Return the tip's depth below the surface at the last step, m."""
+        return float(self.report[DEPTH])
+
+    @property
+    def vertical_force_n(self) -> float:
+        """Return the soil's upward force on the spike, N."""
+        return float(self.report[SPIKE_FORCE])
+
+    @property
+    def housing_force_n(self) -> float:
+        """Return the surface's upward force on the housing, N."""
+        return float(self.report[HOUSING_FORCE])
+
+    @property
+    def lateral_force_n(self) -> float:
+        """Return the size of the soil's horizontal force on the spike, N."""
+        return float(self.report[LATERAL_FORCE])
+
+    @property
+    def rock_force_n(self) -> float:
+        """Return the rocks' upward force on the spike, N."""
+        return float(self.report[ROCK_FORCE])
+
+    @property
+    def rock_lateral_n(self) -> float:
+        """Return the size of the rocks' horizontal force on the spike, N."""
+        return float(self.report[ROCK_LATERAL])
 
 
 class SoilPlant:
@@ -112,32 +202,48 @@ class SoilPlant:
         self.surface_gradient = np.array(surface_gradient, dtype=float)
         self._surface_origin = np.array(geophone.tip()[:2], dtype=float)
         self.config = config or PlantConfig()
-        self.state = PlantState(rocks_holding=np.ones(len(truth.rocks), dtype=bool))
+        cfg = self.config
+        self.state = PlantState(len(truth.rocks))
         m = geophone.mass_kg
-        rocks = truth.rocks
-        self._rock_offsets = np.array([r.centre_m for r in rocks]).reshape(-1, 3)
-        self._rock_radii = np.array([r.radius_m for r in rocks])
-        self._rock_give_way = np.array([r.give_way_n for r in rocks])
-        self._rock_stiffness = np.array([r.stiffness_n_m for r in rocks])
-        self._rock_centres: Vector | None = None  # world positions, from the entry point
-        self._rock_damping = (
-            2 * self.config.damping_ratio * np.sqrt(self._rock_stiffness * geophone.mass_kg)
-        )
+        geometry = geophone.geometry
+        shape = truth.spike_shape
+        constants = np.zeros(17)
+        constants[SURFACE_Z] = surface_z
+        constants[GRADIENT_X : GRADIENT_Y + 1] = self.surface_gradient
+        constants[ORIGIN_X : ORIGIN_Y + 1] = self._surface_origin
+        constants[TIP_Z] = geometry.spike_tip_z
+        constants[SPIKE_LENGTH] = geometry.spike_length_m
+        constants[VERTICAL_STIFFNESS] = cfg.vertical_stiffness_n_m
         # Damping of each mode from the geophone's own mass and inertia: the plant's forces
         # are explicit, so the coefficients must stay well inside c·dt / inertia < 2.
-        self._vertical_damping = (
-            2 * self.config.damping_ratio * math.sqrt(self.config.vertical_stiffness_n_m * m)
+        constants[VERTICAL_DAMPING] = (
+            2 * cfg.damping_ratio * math.sqrt(cfg.vertical_stiffness_n_m * m)
         )
-        self._mass = m
-        self._rocking_inertia = geophone.rocking_inertia_kgm2
-        spike = geophone.geometry.spike_length_m
-        self._layer_m = spike / LAYERS
-        self._layer_depths = (np.arange(LAYERS) + 0.5) * self._layer_m
-        self._ultimate = truth.strength.ultimate_reaction(self._layer_depths) * self._layer_m
-        self._stiffness = self.config.subgrade_gradient_n_m3 * self._layer_depths * self._layer_m
+        constants[SUBGRADE] = cfg.subgrade_gradient_n_m3
+        constants[DAMPING_RATIO] = cfg.damping_ratio
+        constants[MASS] = m
+        constants[ROCKING_INERTIA] = geophone.rocking_inertia_kgm2
         # Spin about the spike: soil friction, as a viscous term at a fifth of the explicit
         # stability limit for a 1 ms step.
-        self._spin_damping = 0.2 * geophone.axial_inertia_kgm2 / 1e-3
+        constants[SPIN_DAMPING] = 0.2 * geophone.axial_inertia_kgm2 / 1e-3
+        constants[SPIKE_RADIUS] = shape.radius_m
+        constants[TIP_HALF_ANGLE] = shape.half_angle_rad
+        constants[SHAPE_LENGTH] = shape.length_m
+        self._constants = constants
+        self._law = truth.law
+        layer = geometry.spike_length_m / LAYERS
+        self._layer_depths = (np.arange(LAYERS) + 0.5) * layer
+        self._layer_ultimate = truth.strength.ultimate_reaction(self._layer_depths) * layer
+        self._layer_stiffness = cfg.subgrade_gradient_n_m3 * self._layer_depths * layer
+        rocks = np.zeros((len(truth.rocks), ROCK_FIELDS))
+        for i, rock in enumerate(truth.rocks):
+            rocks[i, ROCK_OFFSET : ROCK_OFFSET + 3] = rock.centre_m
+            rocks[i, ROCK_RADIUS] = rock.radius_m
+            rocks[i, ROCK_GIVE_WAY] = rock.give_way_n
+            rocks[i, ROCK_STIFFNESS] = rock.stiffness_n_m
+            rocks[i, ROCK_DAMPING] = 2 * cfg.damping_ratio * math.sqrt(rock.stiffness_n_m * m)
+        self._rocks = rocks
+        self._rock_centres = np.zeros((len(truth.rocks), 3))  # world, fixed at the entry
 
     def surface_at(self, x: float, y: float) -> float:
         """Return the surface's height at a point (m): the site's plane."""
@@ -152,145 +258,240 @@ class SoilPlant:
 
     def step(self) -> None:
         """Compute the soil's action on the spike now and apply it for the next step."""
-        geophone, state, cfg = self.geophone, self.state, self.config
-        position, axis = geophone.frame()  # one pose query a step
-        tip = position + geophone.geometry.spike_tip_z * axis
-        depth = self.surface_at(tip[0], tip[1]) - float(tip[2])
-        state.depth_m = depth
-        if depth <= 0.0:
-            state.vertical_force_n = state.housing_force_n = 0.0
-            return
-        linear, angular = geophone.velocity()
+        geophone, state = self.geophone, self.state
         body, client = geophone.body, geophone.client
-
-        # Vertical: rigid-plastic with an elastic contact.
-        yield_force = self.truth.law.force(depth)
-        k = cfg.vertical_stiffness_n_m
-        state.hole_depth_m = max(state.hole_depth_m, depth - yield_force / k)
-        sinking = -float(linear[2])
-        elastic = k * (depth - state.hole_depth_m) + self._vertical_damping * sinking
-        spike_force = min(max(elastic, 0.0), yield_force)
-        # Past the spike's length the housing rests on the surface: a stiff elastic contact.
-        spike = self.geophone.geometry.spike_length_m
-        embedded = min(depth, spike)
-        housing = 0.0
-        if depth > spike:
-            housing = max(0.0, k * (depth - spike) + self._vertical_damping * sinking)
-        state.vertical_force_n, state.housing_force_n = spike_force, housing
-        if self._rock_radii.size:
-            self._push_rocks(tip, axis, position, linear, angular)
-        pybullet.applyExternalForce(
-            body,
-            -1,
-            [0.0, 0.0, spike_force + housing],
-            tip.tolist(),
-            pybullet.WORLD_FRAME,
-            physicsClientId=client,
+        position, orientation = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
+        linear, angular = pybullet.getBaseVelocity(body, physicsClientId=client)
+        report = state.report
+        soil_reaction(
+            position,
+            orientation,
+            linear,
+            angular,
+            self._constants,
+            self._law.depth_m,
+            self._law.force_n,
+            self._layer_depths,
+            self._layer_stiffness,
+            self._layer_ultimate,
+            state.memory,
+            state.gaps_m,
+            self._rocks,
+            self._rock_centres,
+            state.rocks_holding,
+            report,
         )
-
-        # Lateral and rocking: the layers the spike has reached push its axis back towards
-        # the hole's centre line, beyond their gaps, at most with Broms' reaction.
-        rise = axis[2] - float(self.surface_gradient @ axis[:2])  # the plane along the axis
-        crossing = tip + axis * (depth / max(rise, 1e-3))
-        if state.entry_point is None:
-            state.entry_point = crossing.copy()
-            state.entry_axis = axis.copy()
-        reached = self._layer_depths < depth
-        z = self._layer_depths[reached]
-        along = z / max(axis[2], 1e-3)
-        points = crossing - along[:, None] * axis
-        centre = state.entry_point - (z / max(state.entry_axis[2], 1e-3))[:, None] * (
-            state.entry_axis
-        )
-        offset = (points - centre)[:, :2]
-        distance = np.hypot(offset[:, 0], offset[:, 1])
-        gaps = state.gaps_m[reached]
-        push = self._stiffness[reached] * np.clip(distance - gaps, 0.0, None)
-        limit = self._ultimate[reached]
-        yielding = push > limit
-        if yielding.any():
-            gaps[yielding] = (
-                distance[yielding] - limit[yielding] / self._stiffness[reached][yielding]
-            )
-            state.gaps_m[reached] = gaps
-            push = np.minimum(push, limit)
-        direction = np.zeros_like(offset)
-        np.divide(offset, distance[:, None], out=direction, where=distance[:, None] > 1e-12)
-        layer_forces = np.zeros((z.size, 3))
-        layer_forces[:, :2] = -push[:, None] * direction
-        resultant = layer_forces.sum(axis=0)
-        moment = np.cross(points - crossing, layer_forces).sum(axis=0)
-        state.lateral_force_n = float(np.hypot(resultant[0], resultant[1]))
-        # Damping of the lateral and rocking modes, on their free stiffnesses.
-        k_lat = cfg.subgrade_gradient_n_m3 * embedded**2 / 2.0
-        k_rot = cfg.subgrade_gradient_n_m3 * embedded**4 / 36.0
-        velocity_at_crossing = linear + cross(angular, crossing - position)
-        lateral_damping = 2 * cfg.damping_ratio * math.sqrt(k_lat * self._mass)
-        resultant[:2] -= lateral_damping * velocity_at_crossing[:2]
-        pybullet.applyExternalForce(
-            body,
-            -1,
-            resultant.tolist(),
-            crossing.tolist(),
-            pybullet.WORLD_FRAME,
-            physicsClientId=client,
-        )
-        torque = moment
-        rocking = angular - np.dot(angular, axis) * axis
-        rocking_damping = 2 * cfg.damping_ratio * math.sqrt(k_rot * self._rocking_inertia)
-        torque -= rocking_damping * rocking
-        torque -= self._spin_damping * np.dot(angular, axis) * axis
-        pybullet.applyExternalTorque(
-            body, -1, torque.tolist(), pybullet.WORLD_FRAME, physicsClientId=client
-        )
-
-    def _push_rocks(
-        self, tip: Vector, axis: Vector, position: Vector, linear: Vector, angular: Vector
-    ) -> None:
-        """Apply the rocks the spike touches (module doc); drop those that give way."""
-        state = self.state
-        state.rock_force_n = state.rock_lateral_n = 0.0
-        if state.entry_point is None:
-            return
-        holding = state.rocks_holding
-        if not holding.any():
-            return
-        if self._rock_centres is None:  # fixed in the soil once the spike has entered
-            centres = np.empty_like(self._rock_offsets)
-            centres[:, :2] = state.entry_point[:2] + self._rock_offsets[:, :2]
-            gradient = self.surface_gradient
-            heights = self.surface_z + (centres[:, :2] - self._surface_origin) @ gradient
-            centres[:, 2] = heights - self._rock_offsets[:, 2]
-            self._rock_centres = centres
-        relative = self._rock_centres - tip
-        along = relative @ axis
-        radial = relative - along[:, None] * axis
-        rho = np.linalg.norm(radial, axis=1)
-        outward = np.zeros_like(radial)
-        np.divide(radial, rho[:, None], out=outward, where=rho[:, None] > 1e-12)
-        distance, q_rho, q_h, n_rho, n_h = spike_distance(self.truth.spike_shape, rho, along)
-        overlap = self._rock_radii - distance
-        touching = holding & (overlap > 0.0)
-        if not touching.any():
-            return
-        body, client = self.geophone.body, self.geophone.client
-        for i in np.flatnonzero(touching):
-            normal = n_rho[i] * outward[i] + n_h[i] * axis  # from the spike towards the rock
-            point = tip + q_rho[i] * outward[i] + q_h[i] * axis
-            closing = float(np.dot(linear + cross(angular, point - position), normal))
-            push = self._rock_stiffness[i] * overlap[i] + self._rock_damping[i] * closing
-            push = max(push, 0.0)
-            if push >= self._rock_give_way[i]:
-                state.rocks_holding[i] = False  # the rock slips out of the way
-                continue
-            force = -push * normal
-            state.rock_force_n += float(force[2])
-            state.rock_lateral_n += float(np.hypot(force[0], force[1]))
+        if report[ACTED]:
             pybullet.applyExternalForce(
                 body,
                 -1,
-                force.tolist(),
-                point.tolist(),
+                report[FORCE : FORCE + 3].tolist(),
+                position,
                 pybullet.WORLD_FRAME,
                 physicsClientId=client,
             )
+            pybullet.applyExternalTorque(
+                body,
+                -1,
+                report[TORQUE : TORQUE + 3].tolist(),
+                pybullet.WORLD_FRAME,
+                physicsClientId=client,
+            )
+
+
+@numba.njit(cache=True, inline="always")
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@numba.njit(cache=True)
+def soil_reaction(
+    position,
+    orientation,
+    linear,
+    angular,
+    constants,
+    law_depth,
+    law_force,
+    layer_depths,
+    layer_stiffness,
+    layer_ultimate,
+    memory,
+    gaps,
+    rocks,
+    rock_centres,
+    holding,
+    report,
+):
+    """Compute one step of the soil's action on the spike (module doc) into ``report``.
+
+    Takes the housing's pose (position m, quaternion x, y, z, w) and velocity (m/s, rad/s);
+    updates the soil's ``memory``, the layers' ``gaps`` and which rocks still ``hold``.
+    """
+    c = constants
+    qx, qy, qz, qw = orientation
+    axis = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))
+    tip_z = c[TIP_Z]
+    tip = (
+        position[0] + tip_z * axis[0],
+        position[1] + tip_z * axis[1],
+        position[2] + tip_z * axis[2],
+    )
+    gx, gy = c[GRADIENT_X], c[GRADIENT_Y]
+    surface = c[SURFACE_Z] + gx * (tip[0] - c[ORIGIN_X]) + gy * (tip[1] - c[ORIGIN_Y])
+    depth = surface - tip[2]
+    report[:] = 0.0
+    report[DEPTH] = depth
+    if depth <= 0.0:
+        return
+
+    # Vertical: rigid-plastic with an elastic contact.
+    yield_force = np.interp(depth, law_depth, law_force)
+    k = c[VERTICAL_STIFFNESS]
+    memory[HOLE] = max(memory[HOLE], depth - yield_force / k)
+    sinking = -linear[2]
+    elastic = k * (depth - memory[HOLE]) + c[VERTICAL_DAMPING] * sinking
+    spike_force = min(max(elastic, 0.0), yield_force)
+    # Past the spike's length the housing rests on the surface: a stiff elastic contact.
+    spike = c[SPIKE_LENGTH]
+    embedded = min(depth, spike)
+    housing = 0.0
+    if depth > spike:
+        housing = max(0.0, k * (depth - spike) + c[VERTICAL_DAMPING] * sinking)
+    report[SPIKE_FORCE], report[HOUSING_FORCE] = spike_force, housing
+    fx, fy, fz = 0.0, 0.0, spike_force + housing  # about the housing's frame origin
+    lever = (tip[0] - position[0], tip[1] - position[1], tip[2] - position[2])
+    tx, ty, tz = _cross(lever, (0.0, 0.0, fz))
+
+    # Where the axis crosses the surface plane; the hole's centre line is fixed there.
+    rise = axis[2] - (gx * axis[0] + gy * axis[1])
+    reach = depth / max(rise, 1e-3)
+    crossing = (tip[0] + axis[0] * reach, tip[1] + axis[1] * reach, tip[2] + axis[2] * reach)
+    # Rocks the spike touches push along the contact normal, until they give way (from
+    # the step after it entered, when they are placed).
+    if rocks.shape[0] and memory[ENTERED]:
+        vx, vy, vz = linear
+        wx, wy, wz = angular
+        rock_up = rock_side = 0.0
+        for i in range(rocks.shape[0]):
+            if not holding[i]:
+                continue
+            rel = (
+                rock_centres[i, 0] - tip[0],
+                rock_centres[i, 1] - tip[1],
+                rock_centres[i, 2] - tip[2],
+            )
+            along = rel[0] * axis[0] + rel[1] * axis[1] + rel[2] * axis[2]
+            radial = (rel[0] - along * axis[0], rel[1] - along * axis[1], rel[2] - along * axis[2])
+            rho = math.sqrt(radial[0] ** 2 + radial[1] ** 2 + radial[2] ** 2)
+            if rho > 1e-12:
+                outward = (radial[0] / rho, radial[1] / rho, radial[2] / rho)
+            else:
+                outward = (0.0, 0.0, 0.0)
+            distance, q_rho, q_h, n_rho, n_h = spike_point_distance(
+                c[SPIKE_RADIUS], c[TIP_HALF_ANGLE], c[SHAPE_LENGTH], rho, along
+            )
+            overlap = rocks[i, ROCK_RADIUS] - distance
+            if overlap <= 0.0:
+                continue
+            normal = (  # from the spike towards the rock
+                n_rho * outward[0] + n_h * axis[0],
+                n_rho * outward[1] + n_h * axis[1],
+                n_rho * outward[2] + n_h * axis[2],
+            )
+            point = (
+                tip[0] + q_rho * outward[0] + q_h * axis[0],
+                tip[1] + q_rho * outward[1] + q_h * axis[1],
+                tip[2] + q_rho * outward[2] + q_h * axis[2],
+            )
+            arm = (point[0] - position[0], point[1] - position[1], point[2] - position[2])
+            spin = _cross((wx, wy, wz), arm)
+            closing = (
+                (vx + spin[0]) * normal[0] + (vy + spin[1]) * normal[1] + (vz + spin[2]) * normal[2]
+            )
+            push = rocks[i, ROCK_STIFFNESS] * overlap + rocks[i, ROCK_DAMPING] * closing
+            push = max(push, 0.0)
+            if push >= rocks[i, ROCK_GIVE_WAY]:
+                holding[i] = False  # the rock slips out of the way
+                continue
+            force = (-push * normal[0], -push * normal[1], -push * normal[2])
+            rock_up += force[2]
+            rock_side += math.hypot(force[0], force[1])
+            moment = _cross(arm, force)
+            fx, fy, fz = fx + force[0], fy + force[1], fz + force[2]
+            tx, ty, tz = tx + moment[0], ty + moment[1], tz + moment[2]
+        report[ROCK_FORCE], report[ROCK_LATERAL] = rock_up, rock_side
+
+    if not memory[ENTERED]:
+        memory[ENTERED] = 1.0
+        memory[ENTRY_POINT : ENTRY_POINT + 3] = crossing
+        memory[ENTRY_AXIS : ENTRY_AXIS + 3] = axis
+        for i in range(rocks.shape[0]):  # the rocks are fixed in the soil from now on
+            x = crossing[0] + rocks[i, ROCK_OFFSET]
+            y = crossing[1] + rocks[i, ROCK_OFFSET + 1]
+            rock_centres[i, 0], rock_centres[i, 1] = x, y
+            ground = c[SURFACE_Z] + gx * (x - c[ORIGIN_X]) + gy * (y - c[ORIGIN_Y])
+            rock_centres[i, 2] = ground - rocks[i, ROCK_OFFSET + 2]
+
+    # Lateral and rocking: the layers the spike has reached push its axis back towards
+    # the hole's centre line, beyond their gaps, at most with Broms' reaction.
+    entry_rise = max(memory[ENTRY_AXIS + 2], 1e-3)
+    axis_rise = max(axis[2], 1e-3)
+    lx = ly = 0.0
+    mx = my = mz = 0.0
+    for j in range(layer_depths.size):
+        z = layer_depths[j]
+        if z >= depth:
+            break
+        along = z / axis_rise
+        point = (
+            crossing[0] - along * axis[0],
+            crossing[1] - along * axis[1],
+            crossing[2] - along * axis[2],
+        )
+        back = z / entry_rise
+        ox = point[0] - (memory[ENTRY_POINT] - back * memory[ENTRY_AXIS])
+        oy = point[1] - (memory[ENTRY_POINT + 1] - back * memory[ENTRY_AXIS + 1])
+        distance = math.hypot(ox, oy)
+        push = layer_stiffness[j] * max(distance - gaps[j], 0.0)
+        limit = layer_ultimate[j]
+        if push > limit:  # the layer yields: the hole widens, and stays wider
+            gaps[j] = distance - limit / layer_stiffness[j]
+            push = limit
+        if distance > 1e-12:
+            px, py = -push * ox / distance, -push * oy / distance
+            lx, ly = lx + px, ly + py
+            moment = _cross(
+                (point[0] - crossing[0], point[1] - crossing[1], point[2] - crossing[2]),
+                (px, py, 0.0),
+            )
+            mx, my, mz = mx + moment[0], my + moment[1], mz + moment[2]
+    report[LATERAL_FORCE] = math.hypot(lx, ly)
+    # Damping of the lateral and rocking modes, on their free stiffnesses.
+    subgrade, ratio = c[SUBGRADE], c[DAMPING_RATIO]
+    k_lat = subgrade * embedded**2 / 2.0
+    k_rot = subgrade * embedded**4 / 36.0
+    offset = (crossing[0] - position[0], crossing[1] - position[1], crossing[2] - position[2])
+    spin = _cross(angular, offset)
+    lateral_damping = 2 * ratio * math.sqrt(k_lat * c[MASS])
+    lx -= lateral_damping * (linear[0] + spin[0])
+    ly -= lateral_damping * (linear[1] + spin[1])
+    fx, fy = fx + lx, fy + ly
+    moment = _cross(offset, (lx, ly, 0.0))
+    tx, ty, tz = tx + moment[0] + mx, ty + moment[1] + my, tz + moment[2] + mz
+    # Rocking and spin damping.
+    about = angular[0] * axis[0] + angular[1] * axis[1] + angular[2] * axis[2]
+    rocking_damping = 2 * ratio * math.sqrt(k_rot * c[ROCKING_INERTIA])
+    spin_damping = c[SPIN_DAMPING]
+    for r in range(3):
+        rocking = angular[r] - about * axis[r]
+        damp = rocking_damping * rocking + spin_damping * about * axis[r]
+        if r == 0:
+            tx -= damp
+        elif r == 1:
+            ty -= damp
+        else:
+            tz -= damp
+    report[ACTED] = 1.0
+    report[FORCE], report[FORCE + 1], report[FORCE + 2] = fx, fy, fz
+    report[TORQUE], report[TORQUE + 1], report[TORQUE + 2] = tx, ty, tz

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import median_filter
@@ -96,16 +97,44 @@ class Jam:
     excess_n: float
 
 
+@numba.njit(cache=True, inline="always")
 def _closest_on_segment(
-    rho: Vector, h: Vector, start: tuple[float, float], end: tuple[float, float]
-) -> tuple[Vector, Vector]:
-    """Return the closest points of a segment in the (radial, axial) plane to each point."""
-    (r0, h0), (r1, h1) = start, end
+    rho: float, h: float, r0: float, h0: float, r1: float, h1: float
+) -> tuple[float, float]:
+    """Return the closest point of a segment in the (radial, axial) plane to a point."""
     dr, dh = r1 - r0, h1 - h0
     length2 = dr * dr + dh * dh
-    t = np.zeros_like(rho) if length2 == 0.0 else ((rho - r0) * dr + (h - h0) * dh) / length2
-    t = np.clip(t, 0.0, 1.0)
+    t = 0.0 if length2 == 0.0 else ((rho - r0) * dr + (h - h0) * dh) / length2
+    t = min(max(t, 0.0), 1.0)
     return r0 + t * dr, h0 + t * dh
+
+
+@numba.njit(cache=True)
+def spike_point_distance(
+    radius: float, half_angle: float, length: float, rho: float, h: float
+) -> tuple[float, float, float, float, float]:
+    """Return :func:`spike_distance`'s five figures for one point, the spike given by its
+    radius, tip half angle (rad) and length (m)."""
+    shoulder_h = radius * math.cos(half_angle) / math.sin(half_angle)
+    cone_rho, cone_h = _closest_on_segment(rho, h, 0.0, 0.0, radius, shoulder_h)
+    side_rho, side_h = _closest_on_segment(rho, h, radius, shoulder_h, radius, length)
+    d_cone = math.hypot(rho - cone_rho, h - cone_h)
+    d_side = math.hypot(rho - side_rho, h - side_h)
+    if d_side < d_cone:
+        q_rho, q_h, distance = side_rho, side_h, d_side
+    else:
+        q_rho, q_h, distance = cone_rho, cone_h, d_cone
+    profile = min(radius, h * math.tan(min(half_angle, 1.5707)))
+    sign = -1.0 if (0.0 <= h <= length and rho < profile) else 1.0
+    if distance > 1e-12:
+        return (
+            sign * distance,
+            q_rho,
+            q_h,
+            sign * (rho - q_rho) / distance,
+            sign * (h - q_h) / distance,
+        )
+    return sign * distance, q_rho, q_h, 0.0, -1.0
 
 
 def spike_distance(
@@ -119,22 +148,13 @@ def spike_distance(
     surface, and the unit normal there pointing from the spike towards the point.
     """
     rho, h = np.atleast_1d(rho).astype(float), np.atleast_1d(h).astype(float)
-    shoulder = shape.shoulder
-    cone = _closest_on_segment(rho, h, (0.0, 0.0), shoulder)
-    side = _closest_on_segment(rho, h, shoulder, (shape.radius_m, shape.length_m))
-    d_cone = np.hypot(rho - cone[0], h - cone[1])
-    d_side = np.hypot(rho - side[0], h - side[1])
-    use_side = d_side < d_cone
-    q_rho = np.where(use_side, side[0], cone[0])
-    q_h = np.where(use_side, side[1], cone[1])
-    distance = np.where(use_side, d_side, d_cone)
-    profile = np.minimum(shape.radius_m, h * math.tan(min(shape.half_angle_rad, 1.5707)))
-    inside = (h >= 0.0) & (h <= shape.length_m) & (rho < profile)
-    sign = np.where(inside, -1.0, 1.0)
-    safe = np.where(distance > 1e-12, distance, 1.0)
-    n_rho = np.where(distance > 1e-12, sign * (rho - q_rho) / safe, 0.0)
-    n_h = np.where(distance > 1e-12, sign * (h - q_h) / safe, -1.0)
-    return sign * distance, q_rho, q_h, n_rho, n_h
+    rows = [
+        spike_point_distance(shape.radius_m, shape.half_angle_rad, shape.length_m, r, z)
+        for r, z in zip(rho, h, strict=True)
+    ]
+    return tuple(
+        np.array(column, dtype=float).reshape(rho.shape) for column in zip(*rows, strict=True)
+    )
 
 
 def find_jams(

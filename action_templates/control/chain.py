@@ -1,0 +1,264 @@
+"""The controllers' model of the arm: a serial chain of revolute joints, compiled.
+
+For joint angles q (rad) and rates q̇ (rad/s), :func:`chain_terms` returns in one call what a
+controller reads each step, all in the world frame:
+
+* the pose of a tool point fixed in the last link (m, quaternion x, y, z, w);
+* its 6 × n Jacobian, linear rows over angular rows: column j is [z_j × (p − o_j); z_j] for
+  joint axis z_j through o_j (m/rad, 1);
+* the joint-space inertia M(q) = Σ_i (m_i J_v,iᵀ J_v,i + J_ω,iᵀ I_i J_ω,i) over the links'
+  centre-of-mass Jacobians (kg·m²);
+* the bias torque C(q, q̇) q̇ + g(q) by recursive Newton–Euler with q̈ = 0, gravity entering
+  as an upward acceleration of the base (Craig, *Introduction to Robotics*, 3rd ed., §6.5;
+  Featherstone, *Rigid Body Dynamics Algorithms*, 2008, §5.3), plus the weight of a payload
+  of known mass and centre of mass in the last link (N·m);
+* the tool point's twist J q̇ (m/s, rad/s).
+
+A link frame is its joint's frame (the URDF convention): link j sits at
+X_j · Rot(a_j, q_j) in link j − 1, X_j fixed, a_j the unit axis; the base's pose is given.
+Inertias are about each link's centre of mass, in its link frame. The numbers come from the
+simulator's own model of the arm (:meth:`~..sim.arm.Arm.chain`); the tests hold this model
+to PyBullet's Jacobian, mass matrix and inverse dynamics and to finite differences.
+
+Compiled with numba (cached on disk): one call costs about a microsecond, where the same
+terms from PyBullet's Python API cost over a hundred.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from .geometry import matrix_to_quat
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class SerialChain:
+    """A chain of n revolute joints (SI units, each link in its own frame).
+
+    ``joint_rotation`` (n × 3 × 3) and ``joint_position`` (n × 3) place each joint's frame at
+    zero angle in the previous link's frame (the first in the base's); ``axis`` (n × 3) is
+    each joint's unit axis in its own frame; ``mass`` (n,) in kg, ``com`` (n × 3) in m and
+    ``inertia`` (n × 3 × 3) in kg·m², about the centre of mass, in the link frame.
+    """
+
+    joint_rotation: Vector
+    joint_position: Vector
+    axis: Vector
+    mass: Vector
+    com: Vector
+    inertia: Vector
+
+    @property
+    def dof(self) -> int:
+        """Return the number of joints."""
+        return int(self.mass.size)
+
+
+# 3-vectors as tuples of floats inside the kernel: no arrays allocated per joint.
+@numba.njit(cache=True, inline="always")
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@numba.njit(cache=True, inline="always")
+def _add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+@numba.njit(cache=True, inline="always")
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+@numba.njit(cache=True, inline="always")
+def _scale(k, a):
+    return (k * a[0], k * a[1], k * a[2])
+
+
+@numba.njit(cache=True, inline="always")
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@numba.njit(cache=True, inline="always")
+def _row(array, i):
+    return (array[i, 0], array[i, 1], array[i, 2])
+
+
+@numba.njit(cache=True, inline="always")
+def _vec(array):
+    return (array[0], array[1], array[2])
+
+
+@numba.njit(cache=True, inline="always")
+def _apply(matrix, v):
+    """Return matrix @ v for a 3 × 3 array and a 3-tuple."""
+    return (
+        matrix[0, 0] * v[0] + matrix[0, 1] * v[1] + matrix[0, 2] * v[2],
+        matrix[1, 0] * v[0] + matrix[1, 1] * v[1] + matrix[1, 2] * v[2],
+        matrix[2, 0] * v[0] + matrix[2, 1] * v[1] + matrix[2, 2] * v[2],
+    )
+
+
+@numba.njit(cache=True)
+def _link_frames(chain_rotation, chain_position, axis, q, base_position, base_rotation):
+    """Return each link's world rotation (n × 3 × 3) and origin (n × 3)."""
+    n = q.size
+    rotations = np.empty((n, 3, 3))
+    origins = np.empty((n, 3))
+    previous = base_rotation
+    origin = _vec(base_position)
+    for j in range(n):
+        origin = _add(origin, _apply(previous, _row(chain_position, j)))
+        origins[j, 0], origins[j, 1], origins[j, 2] = origin
+        # Rodrigues: G = c I + s [a]× + (1 − c) a aᵀ about the unit axis a.
+        ax, ay, az = axis[j, 0], axis[j, 1], axis[j, 2]
+        c, s = math.cos(q[j]), math.sin(q[j])
+        t = 1.0 - c
+        g = (
+            (c + t * ax * ax, t * ax * ay - s * az, t * ax * az + s * ay),
+            (t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax),
+            (t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az),
+        )
+        fixed = chain_rotation[j]
+        for r in range(3):  # R_j = R_{j−1} X_j G
+            f0 = previous[r, 0] * fixed[0, 0] + previous[r, 1] * fixed[1, 0]
+            f0 += previous[r, 2] * fixed[2, 0]
+            f1 = previous[r, 0] * fixed[0, 1] + previous[r, 1] * fixed[1, 1]
+            f1 += previous[r, 2] * fixed[2, 1]
+            f2 = previous[r, 0] * fixed[0, 2] + previous[r, 1] * fixed[1, 2]
+            f2 += previous[r, 2] * fixed[2, 2]
+            for k in range(3):
+                rotations[j, r, k] = f0 * g[0][k] + f1 * g[1][k] + f2 * g[2][k]
+        previous = rotations[j]
+    return rotations, origins
+
+
+@numba.njit(cache=True)
+def chain_terms(
+    chain_rotation,
+    chain_position,
+    axis,
+    mass,
+    com,
+    inertia,
+    q,
+    dq,
+    base_position,
+    base_rotation,
+    tool_point,
+    payload_mass,
+    payload_com,
+    gravity,
+):
+    """Return tool position, quaternion, Jacobian, M(q), bias torque and twist (module doc).
+
+    ``base_rotation`` is 3 × 3; ``tool_point`` and ``payload_com`` are in the last link's
+    frame (m), ``payload_mass`` in kg, ``gravity`` the magnitude along −z (m/s²).
+    """
+    n = q.size
+    rotations, origins = _link_frames(
+        chain_rotation, chain_position, axis, q, base_position, base_rotation
+    )
+    axes = np.empty((n, 3))  # world frame
+    coms = np.empty((n, 3))
+    inertias = np.empty((n, 3, 3))
+    for j in range(n):
+        rotation = rotations[j]
+        axes[j, 0], axes[j, 1], axes[j, 2] = _apply(rotation, _row(axis, j))
+        coms[j, 0], coms[j, 1], coms[j, 2] = _add(_row(origins, j), _apply(rotation, _row(com, j)))
+        local = inertia[j]
+        for r in range(3):  # R I Rᵀ
+            for k in range(3):
+                total = 0.0
+                for a in range(3):
+                    for b in range(3):
+                        total += rotation[r, a] * local[a, b] * rotation[k, b]
+                inertias[j, r, k] = total
+
+    last = n - 1
+    point = _add(_row(origins, last), _apply(rotations[last], _vec(tool_point)))
+    jacobian = np.empty((6, n))
+    twist = np.zeros(6)
+    for j in range(n):
+        z = _row(axes, j)
+        v = _cross(z, _sub(point, _row(origins, j)))
+        for r in range(3):
+            jacobian[r, j] = v[r]
+            jacobian[3 + r, j] = z[r]
+            twist[r] += v[r] * dq[j]
+            twist[3 + r] += z[r] * dq[j]
+
+    # M = Σ_i m_i J_v,iᵀ J_v,i + J_ω,iᵀ I_i J_ω,i over the links' centre-of-mass Jacobians.
+    mass_matrix = np.zeros((n, n))
+    lever = np.empty((n, 3))
+    spun = np.empty((n, 3))
+    for i in range(n):
+        c_i = _row(coms, i)
+        for a in range(i + 1):
+            z = _row(axes, a)
+            lever[a, 0], lever[a, 1], lever[a, 2] = _cross(z, _sub(c_i, _row(origins, a)))
+            spun[a, 0], spun[a, 1], spun[a, 2] = _apply(inertias[i], z)
+        for a in range(i + 1):
+            for b in range(a + 1):
+                mass_matrix[a, b] += mass[i] * _dot(_row(lever, a), _row(lever, b)) + _dot(
+                    _row(axes, a), _row(spun, b)
+                )
+    for a in range(n):
+        for b in range(a):
+            mass_matrix[b, a] = mass_matrix[a, b]
+
+    # Newton–Euler with q̈ = 0, outward: each link's angular velocity and acceleration and
+    # its joint origin's acceleration; the base accelerates up (gravity on every link).
+    omega = np.empty((n, 3))
+    alpha = np.empty((n, 3))
+    accel = np.empty((n, 3))
+    w = (0.0, 0.0, 0.0)
+    dw = (0.0, 0.0, 0.0)
+    acc = (0.0, 0.0, gravity)
+    origin = _vec(base_position)
+    for j in range(n):
+        r = _sub(_row(origins, j), origin)
+        acc = _add(acc, _add(_cross(dw, r), _cross(w, _cross(w, r))))
+        spin = _scale(dq[j], _row(axes, j))
+        dw = _add(dw, _cross(w, spin))
+        w = _add(w, spin)
+        omega[j, 0], omega[j, 1], omega[j, 2] = w
+        alpha[j, 0], alpha[j, 1], alpha[j, 2] = dw
+        accel[j, 0], accel[j, 1], accel[j, 2] = acc
+        origin = _row(origins, j)
+    # Inward: the force and the moment about its joint's origin each link passes on.
+    bias = np.empty(n)
+    passed_force = (0.0, 0.0, 0.0)
+    passed_moment = (0.0, 0.0, 0.0)
+    for j in range(n - 1, -1, -1):
+        o_j = _row(origins, j)
+        r_c = _sub(_row(coms, j), o_j)
+        w, dw = _row(omega, j), _row(alpha, j)
+        a_c = _add(_row(accel, j), _add(_cross(dw, r_c), _cross(w, _cross(w, r_c))))
+        force = _scale(mass[j], a_c)
+        moment = _add(
+            _apply(inertias[j], dw), _cross(w, _apply(inertias[j], w))
+        )  # about the centre of mass
+        moment = _add(_add(moment, passed_moment), _cross(r_c, force))
+        if j < n - 1:
+            moment = _add(moment, _cross(_sub(_row(origins, j + 1), o_j), passed_force))
+        passed_force = _add(force, passed_force)
+        passed_moment = moment
+        bias[j] = _dot(_row(axes, j), moment)
+    if payload_mass > 0.0:  # its weight, through the linear Jacobian at its centre
+        at = _add(_row(origins, last), _apply(rotations[last], _vec(payload_com)))
+        weight = payload_mass * gravity
+        for j in range(n):
+            lift = _cross(_row(axes, j), _sub(at, _row(origins, j)))
+            bias[j] += lift[2] * weight
+
+    position = np.array(point)
+    return position, matrix_to_quat(rotations[last]), jacobian, mass_matrix, bias, twist

@@ -1,0 +1,110 @@
+"""The compiled control step against the runtime's behaviour before it (tests/reference).
+
+``tests/reference/runtime.npz`` was recorded by ``tests/reference/record.py`` from the
+implementation that computed the arm's terms with PyBullet's Jacobian, mass matrix and
+inverse dynamics and the controllers with NumPy and SciPy (commit b1be97b). Tolerances:
+PyBullet reports link poses in single precision (1e-7 m), everything else agrees to
+rounding; insertion traces may part by a rock's give-way falling a step earlier or later.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from action_templates.control.factory import make_controller
+from action_templates.control.state import CartesianTarget
+from action_templates.experiment.insertion import InsertionSettings, bench_robot, run_insertion
+from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
+from action_templates.robot.frames import DOWN
+from action_templates.soil.parameters import resolve_soil
+
+REFERENCE = np.load(Path(__file__).parent / "reference" / "runtime.npz")
+
+
+@pytest.fixture(scope="module")
+def clay():
+    soil = resolve_soil("clay_particles")
+    truth = soil_truth(soil, SuiteSettings())
+    law, _ = feed_forward_law(soil, truth, SuiteSettings())
+    return truth, law
+
+
+@pytest.mark.parametrize("held", [False, True], ids=["empty", "holding"])
+def test_arm_terms_and_torques_match_the_reference(clay, held):
+    truth, law = clay
+    robot = bench_robot(truth)
+    if held:
+        robot.hand_over("g1")
+    arm = robot.scene.arm
+    names = [str(n) for n in REFERENCE["controller_names"]]
+    cases = np.flatnonzero(REFERENCE["state_held"] == held)
+    assert cases.size >= 12
+    try:
+        for k in cases:
+            robot.scene.set_base_pose(*REFERENCE["state_base"][k])
+            q, dq = REFERENCE["state_q"][k], REFERENCE["state_dq"][k]
+            arm.reset(q, dq)
+            state = robot.robot_state()
+            np.testing.assert_allclose(state.position, REFERENCE["state_position"][k], atol=3e-7)
+            np.testing.assert_allclose(state.jacobian, REFERENCE["state_jacobian"][k], atol=1e-9)
+            np.testing.assert_allclose(
+                state.mass_matrix, REFERENCE["state_mass_matrix"][k], atol=1e-9
+            )
+            np.testing.assert_allclose(
+                state.bias_torque, REFERENCE["state_bias_torque"][k], atol=1e-8
+            )
+            np.testing.assert_allclose(state.twist, state.jacobian @ dq, atol=1e-12)
+            # The controllers from the recorded pose, so that only their own arithmetic counts.
+            state = replace(
+                state,
+                position=REFERENCE["state_position"][k],
+                orientation=REFERENCE["state_orientation"][k],
+            )
+            target = CartesianTarget(
+                REFERENCE["state_target_position"][k],
+                DOWN,
+                REFERENCE["state_target_velocity"][k],
+                REFERENCE["state_target_acceleration"][k],
+            )
+            for name, expected in zip(names, REFERENCE["state_torques"][k], strict=True):
+                controller = make_controller(name, q, law, float(state.position[2]) + 0.02)
+                torque = controller.command(state, target, 1e-3).torque
+                np.testing.assert_allclose(torque, expected, rtol=1e-9, atol=1e-8, err_msg=name)
+            joint = robot.joint_controller.torque(state, q + 0.01, dq * 0.5, dq * 0.1)
+            np.testing.assert_allclose(joint, REFERENCE["state_joint_torque"][k], atol=1e-8)
+    finally:
+        robot.close()
+
+
+TRACES = [
+    ("clay_particles", "impedance", 0.07),
+    ("clay_particles", "impedance_ff", 0.07),
+    ("clay_particles", "impedance_aff", 0.07),
+    ("clay_particles", "state_space", 0.07),
+    ("basalt_rocks", "impedance_aff", 0.09),
+    ("basalt_rocks", "state_space", 0.09),
+]
+
+
+@pytest.mark.parametrize(("soil_name", "controller", "depth"), TRACES)
+def test_insertion_trace_matches_the_reference(soil_name, controller, depth):
+    soil = resolve_soil(soil_name)
+    settings = SuiteSettings()
+    truth = soil_truth(soil, settings)
+    law, _ = feed_forward_law(soil, truth, settings)
+    result = run_insertion(controller, truth, law, InsertionSettings(depth_m=depth))
+    columns = [str(c) for c in REFERENCE["trace_columns"]]
+    expected = dict(zip(columns, REFERENCE[f"trace_{soil_name}_{controller}"], strict=True))
+    got = {name: values[::5] for name, values in result.trace.columns().items()}
+    assert got["time_s"].shape == expected["time_s"].shape
+    # Depths within 0.02 mm at every sample, forces within 2 % of the peak or 0.05 N.
+    for name in ("measured_depth_m", "true_depth_m", "lateral_m"):
+        np.testing.assert_allclose(got[name], expected[name], atol=2e-5, err_msg=name)
+    for name in ("soil_force_n", "measured_force_n", "feed_forward_n", "rock_lateral_n"):
+        tolerance = max(0.05, 0.02 * float(np.abs(expected[name]).max()))
+        np.testing.assert_allclose(got[name], expected[name], atol=tolerance, err_msg=name)
+    np.testing.assert_array_equal(got["rocks_holding"], expected["rocks_holding"])
