@@ -107,16 +107,49 @@ def test_a_site_walled_off_has_no_path(terrain):
         graph.tour((0.0, 0.0), [("near", (3.0, 0.0)), ("inside", (10.0, 0.0))], 4)
 
 
-def test_a_site_across_a_wall_comes_after_a_farther_one_on_this_side():
-    """A wall of rocks at x = 10 m, open north of y = 12 m: B is 4 m from A as the crow
-    flies and over 20 m by road, so C (7 m from A) comes first, and from each of A and C
-    the search must reach far beyond the straight distance to find B."""
+@pytest.fixture(scope="module")
+def walled() -> Terrain:
+    """A wall of rocks at x = 10 m, open north of y = 12 m."""
     wall = [{"center": [10.0, y], "radius_m": 0.4} for y in np.arange(-20.0, 12.0, 0.5)]
-    spec = TerrainSpec((60.0, 40.0), (0.0, 0.0), 0.25, 0.0, 0, tuple(wall))
-    terrain = Terrain(spec, 1)
+    return Terrain(TerrainSpec((60.0, 40.0), (0.0, 0.0), 0.25, 0.0, 0, tuple(wall)), 1)
+
+
+def test_a_site_across_a_wall_comes_after_a_farther_one_on_this_side(walled):
+    """B is 4 m from A as the crow flies and over 20 m by road, so C (7 m from A) comes
+    first, and from each of A and C the search must reach far beyond the straight distance
+    to find B."""
+    terrain = walled
     sites = [("B", (12.0, 0.0)), ("C", (8.0, 7.0)), ("A", (8.0, 0.0))]
     legs = TraversabilityGraph(terrain).tour((0.0, 0.0), sites, 4)
     assert [leg.end for leg in legs] == ["A", "C", "B"]
     assert legs[-1].length_m > 20.0  # C to B: 8.1 m straight
     expected = reference_tour(terrain, (0.0, 0.0), sites, 4)
     assert [(leg.start, leg.end) for leg in legs] == [(a, b) for a, b, _ in expected]
+
+
+@pytest.mark.parametrize("name", ["terrain", "walled"])
+def test_a_point_joins_its_nearest_passable_cell_the_first_of_equals(name, request):
+    graph = TraversabilityGraph(request.getfixturevalue(name))
+    cells = np.flatnonzero(graph.passable)
+    i, j = np.divmod(cells, len(graph.ys))
+    rng = np.random.default_rng(5)
+    # Off the grid too, on cell corners (four cells equally near) and on the wall, whose
+    # nearest passable cells lie on both sides of it.
+    points = [(float(x), float(y)) for x, y in rng.uniform(-40, 40, size=(300, 2))]
+    points += [(float(x), float(y)) for x, y in rng.integers(-31, 31, size=(100, 2))]
+    points += [(10.0 + float(dx), float(y)) for dx, y in rng.uniform(-1, 1, (100, 2)) * (1, 20)]
+    for x, y in points:
+        expected = cells[np.argmin(np.hypot(graph.xs[i] - x, graph.ys[j] - y))]
+        assert graph.node((x, y)) == expected, (x, y)
+
+
+def test_one_point_heights_slopes_and_clearances_are_the_arrays_to_the_bit(terrain):
+    """The planner's checks at single points give exactly what the array functions give."""
+    rng = np.random.default_rng(11)
+    for x, y in rng.uniform(-35, 35, size=(2000, 2)):
+        x, y = float(x), float(y)
+        assert terrain.height_at(x, y) == float(terrain.height(x, y))
+        assert terrain.slope_at(x, y) == float(terrain.slope_deg(x, y))
+        assert terrain.clearance_at(x, y) == float(terrain.rock_clearance_m(x, y))
+    bare = Terrain(TerrainSpec((10.0, 10.0), (0.0, 0.0), 0.25, 0.0, 0, 0), 1)
+    assert bare.clearance_at(1.0, 2.0) == math.inf == float(bare.rock_clearance_m(1.0, 2.0))

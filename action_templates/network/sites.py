@@ -39,10 +39,10 @@ def site_problem(terrain: Terrain, layout: Layout, point: XY) -> str:
     """Return why a geophone cannot go at ``point`` ('' if it can)."""
     if not terrain.spec.contains(point, 0.5):
         return "off the terrain"
-    slope = float(terrain.slope_deg(*point))
+    slope = terrain.slope_at(*point)
     if slope > layout.tolerances.max_slope_deg:
         return f"slope {slope:.1f}° > {layout.tolerances.max_slope_deg:g}°"
-    clearance = float(terrain.rock_clearance_m(*point))
+    clearance = terrain.clearance_at(*point)
     if clearance < ROCK_CLEARANCE_M:
         return f"a rock {max(clearance, 0.0):.2f} m away (needs {ROCK_CLEARANCE_M} m)"
     return ""

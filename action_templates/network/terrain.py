@@ -71,6 +71,9 @@ class Terrain:
             heights += crater.height(grid_x, grid_y)
         self.rocks = self._rocks(spec, rng, keep_clear, clear_m)
         self.heights = heights
+        self._x0, self._dx = float(self.x[0]), float(self.dx)
+        self._y0, self._dy = float(self.y[0]), float(self.dy)
+        self._rock_arrays = np.array([(*r.center, r.radius_m) for r in self.rocks]).reshape(-1, 3).T
 
     def _craters(self, spec, rng, keep_clear, clear_m) -> tuple[Crater, ...]:
         if not isinstance(spec.craters, int):
@@ -124,6 +127,35 @@ class Terrain:
             + h[i, j + 1] * (1 - u) * v
             + h[i + 1, j + 1] * u * v
         )
+
+    def height_at(self, x: float, y: float) -> float:
+        """Return the ground height at one point, as :meth:`height` (without arrays), m."""
+        fx = min(max((x - self._x0) / self._dx, 0.0), len(self.x) - 1.000001)
+        fy = min(max((y - self._y0) / self._dy, 0.0), len(self.y) - 1.000001)
+        i, j = int(fx), int(fy)
+        u, v = fx - i, fy - j
+        h = self.heights.item
+        return (
+            h(i, j) * (1 - u) * (1 - v)
+            + h(i + 1, j) * u * (1 - v)
+            + h(i, j + 1) * (1 - u) * v
+            + h(i + 1, j + 1) * u * v
+        )
+
+    def slope_at(self, x: float, y: float, step_m: float = 0.1) -> float:
+        """Return the ground slope at one point, as :meth:`slope_deg`, degrees."""
+        gx = (self.height_at(x + step_m, y) - self.height_at(x - step_m, y)) / (2 * step_m)
+        gy = (self.height_at(x, y + step_m) - self.height_at(x, y - step_m)) / (2 * step_m)
+        # NumPy's arctan and hypot, not math's: they differ in the last bit now and then.
+        return math.degrees(float(np.arctan(np.hypot(gx, gy))))
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """Return the distance from one point to the nearest rock's edge (inf without rocks),
+        as :meth:`rock_clearance_m`, m."""
+        if not self.rocks:
+            return math.inf
+        cx, cy, radius = self._rock_arrays
+        return float(np.min(np.hypot(x - cx, y - cy) - radius))
 
     def gradient(self, x: float | Vector, y: float | Vector, step_m: float = 0.1):
         """Return (∂z/∂x, ∂z/∂y) by central differences over ``step_m``."""

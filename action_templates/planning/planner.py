@@ -289,7 +289,7 @@ def plan_network(layout: Layout, registry: Registry, robot=None) -> NetworkPlan:
     if own_robot:
         robot = Robot.for_planning(
             layout.gravity_m_s2,
-            lambda x, y: float(terrain.height(x, y)),
+            terrain.height_at,
             layout.rack_capacity,
         )
     try:

@@ -10,7 +10,6 @@ rack is empty.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -39,8 +38,8 @@ def can_stand(terrain: Terrain, x: float, y: float) -> bool:
     of rocks."""
     return (
         terrain.spec.contains((x, y), BASE_EDGE_MARGIN_M)
-        and float(terrain.slope_deg(x, y)) <= MAX_DRIVE_SLOPE_DEG
-        and float(terrain.rock_clearance_m(x, y)) > BASE_ROCK_CLEARANCE_M
+        and terrain.slope_at(x, y) <= MAX_DRIVE_SLOPE_DEG
+        and terrain.clearance_at(x, y) > BASE_ROCK_CLEARANCE_M
     )
 
 
@@ -91,24 +90,50 @@ class TraversabilityGraph:
             costs.append(step_m * math.hypot(di, dj) * climb)
         a, b, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
         size = passable.size
-        self.weights = csr_array(
+        weights = csr_array(
             (np.concatenate([w, w]), (np.concatenate([a, b]), np.concatenate([b, a]))),
             shape=(size, size),
         )
-        self._cells = np.flatnonzero(passable)
+        # 32-bit indices, as SciPy's search takes them: else it copies them every search.
+        self.weights = csr_array(
+            (weights.data, weights.indices.astype(np.int32), weights.indptr.astype(np.int32)),
+            shape=(size, size),
+        )
+        self._centres = list(zip(gx.ravel().tolist(), gy.ravel().tolist(), strict=True))
 
     def node(self, point: XY) -> int:
-        """Return the passable cell nearest to ``point`` (the first of equals, by index)."""
-        if not len(self._cells):
+        """Return the passable cell nearest to ``point`` (the first of equals, by index).
+
+        The search looks in a window of cells about the point, doubled until the nearest
+        passable cell in it is nearer than any cell outside it can be.
+        """
+        if not self.passable.any():
             raise PlanningError("the terrain has no drivable cell")
-        i, j = np.divmod(self._cells, len(self.ys))
-        d = np.hypot(self.xs[i] - point[0], self.ys[j] - point[1])
-        return int(self._cells[int(np.argmin(d))])
+        x, y = point
+        size_i, size_j = self.passable.shape
+        ci = min(max(round((x - self.xs[0]) / self.step_m), 0), size_i - 1)
+        cj = min(max(round((y - self.ys[0]) / self.step_m), 0), size_j - 1)
+        half = 1
+        while True:
+            i0, i1 = max(ci - half, 0), min(ci + half, size_i - 1)
+            j0, j1 = max(cj - half, 0), min(cj + half, size_j - 1)
+            outside = min(
+                x - self.xs[i0 - 1] if i0 > 0 else math.inf,
+                self.xs[i1 + 1] - x if i1 < size_i - 1 else math.inf,
+                y - self.ys[j0 - 1] if j0 > 0 else math.inf,
+                self.ys[j1 + 1] - y if j1 < size_j - 1 else math.inf,
+            )
+            ii, jj = np.nonzero(self.passable[i0 : i1 + 1, j0 : j1 + 1])  # in index order
+            if len(ii):
+                d = np.hypot(self.xs[i0 + ii] - x, self.ys[j0 + jj] - y)
+                best = int(np.argmin(d))
+                if d[best] < outside:
+                    return int((i0 + ii[best]) * size_j + j0 + jj[best])
+            half *= 2
 
     def xy(self, node: int) -> XY:
         """Return the centre of a node's cell, m."""
-        i, j = divmod(node, len(self.ys))
-        return float(self.xs[i]), float(self.ys[j])
+        return self._centres[node]
 
     def search(self, source: int, limit: float = np.inf) -> tuple[NDArray, NDArray]:
         """Return the costs from ``source`` to every node (inf beyond ``limit``) and each
@@ -121,8 +146,8 @@ class TraversabilityGraph:
     def leg(self, start: tuple[str, XY], end: tuple[str, XY], nodes: Sequence[int]) -> Leg:
         """Return the leg from ``start`` to ``end`` (name, position) through the cells of
         ``nodes``, its length measured along them, m."""
-        points = [start[1], *(self.xy(n) for n in nodes), end[1]]
-        length = sum(math.dist(p, q) for p, q in itertools.pairwise(points))
+        points = [start[1], *map(self._centres.__getitem__, nodes), end[1]]
+        length = sum(map(math.dist, points[:-1], points[1:]))
         return Leg(start[0], end[0], tuple(points), length)
 
     def tour(self, lander: XY, sites: Sequence[tuple[str, XY]], capacity: int) -> list[Leg]:
@@ -137,7 +162,8 @@ class TraversabilityGraph:
         names = [name for name, _ in sites]
         targets = np.array([self.node(xy) for _, xy in sites], dtype=int)
         home = self.node(lander)
-        from_lander, lander_tree = self.search(home)
+        from_lander, tree_array = self.search(home)
+        lander_tree = tree_array.tolist()  # walked for every leg to or from the lander
         target_xy = np.array([self.xy(int(n)) for n in targets]).reshape(-1, 2)
         left = np.ones(len(sites), dtype=bool)
         legs: list[Leg] = []
@@ -188,9 +214,11 @@ class TraversabilityGraph:
             limit = min(ceiling, 4.0 * limit)
 
 
-def _tree_path(predecessors: NDArray, node: int) -> list[int]:
+def _tree_path(predecessors: NDArray | list[int], node: int) -> list[int]:
     """Return the nodes from a search's source to ``node`` along its predecessors."""
     path = [node]
-    while predecessors[path[-1]] >= 0:
-        path.append(int(predecessors[path[-1]]))
+    previous = int(predecessors[node])
+    while previous >= 0:
+        path.append(previous)
+        previous = int(predecessors[previous])
     return path[::-1]
