@@ -9,14 +9,13 @@ rounding; insertion traces may part by a rock's give-way falling a step earlier 
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from action_templates.control.factory import make_controller
-from action_templates.control.state import CartesianTarget
+from action_templates.control.state import CartesianTarget, RobotState
 from action_templates.experiment.insertion import InsertionSettings, bench_robot, run_insertion
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from action_templates.robot.frames import DOWN
@@ -59,11 +58,9 @@ def test_arm_terms_and_torques_match_the_reference(clay, held):
             )
             np.testing.assert_allclose(state.twist, state.jacobian @ dq, atol=1e-12)
             # The controllers from the recorded pose, so that only their own arithmetic counts.
-            state = replace(
-                state,
-                position=REFERENCE["state_position"][k],
-                orientation=REFERENCE["state_orientation"][k],
-            )
+            state = RobotState(state.packed.copy(), state.dof, state.tool_force_z)
+            state.position[:] = REFERENCE["state_position"][k]
+            state.orientation[:] = REFERENCE["state_orientation"][k]
             target = CartesianTarget(
                 REFERENCE["state_target_position"][k],
                 DOWN,

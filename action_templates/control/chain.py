@@ -1,7 +1,8 @@
 """The controllers' model of the arm: a serial chain of revolute joints, compiled.
 
 For joint angles q (rad) and rates q̇ (rad/s), :func:`chain_terms` returns in one call what a
-controller reads each step, all in the world frame:
+controller reads each step, all in the world frame, packed in one array
+(:class:`~.state.RobotState`):
 
 * the pose of a tool point fixed in the last link (m, quaternion x, y, z, w);
 * its 6 × n Jacobian, linear rows over angular rows: column j is [z_j × (p − o_j); z_j] for
@@ -34,6 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .geometry import matrix_to_quat
+from .state import state_layout
 
 Vector = NDArray[np.float64]
 
@@ -149,21 +151,30 @@ def chain_terms(
     mass,
     com,
     inertia,
-    q,
-    dq,
+    joints,
     base_position,
     base_rotation,
     tool_point,
     payload_mass,
     payload_com,
     gravity,
+    offset,
 ):
-    """Return tool position, quaternion, Jacobian, M(q), bias torque and twist (module doc).
+    """Return the packed arm state (:func:`~.state.state_layout`) for joint angles and
+    rates ``joints`` (q then q̇): tool position, quaternion, twist, bias torque, Jacobian
+    and M(q) (module doc).
 
     ``base_rotation`` is 3 × 3; ``tool_point`` and ``payload_com`` are in the last link's
-    frame (m), ``payload_mass`` in kg, ``gravity`` the magnitude along −z (m/s²).
+    frame (m), ``payload_mass`` in kg, ``gravity`` the magnitude along −z (m/s²);
+    ``offset`` (m) is subtracted from the tool position (a shift of the observer's frame).
     """
-    n = q.size
+    n = joints.size // 2
+    q, dq = joints[:n], joints[n:]
+    _, _, at_position, at_orientation, at_twist, at_bias, at_jacobian, at_mass, size = state_layout(
+        n
+    )
+    packed = np.empty(size)
+    packed[: 2 * n] = joints
     rotations, origins = _link_frames(
         chain_rotation, chain_position, axis, q, base_position, base_rotation
     )
@@ -185,8 +196,9 @@ def chain_terms(
 
     last = n - 1
     point = _add(_row(origins, last), _apply(rotations[last], _vec(tool_point)))
-    jacobian = np.empty((6, n))
-    twist = np.zeros(6)
+    jacobian = packed[at_jacobian:at_mass].reshape(6, n)
+    twist = packed[at_twist:at_bias]
+    twist[:] = 0.0
     for j in range(n):
         z = _row(axes, j)
         v = _cross(z, _sub(point, _row(origins, j)))
@@ -197,7 +209,8 @@ def chain_terms(
             twist[3 + r] += z[r] * dq[j]
 
     # M = Σ_i m_i J_v,iᵀ J_v,i + J_ω,iᵀ I_i J_ω,i over the links' centre-of-mass Jacobians.
-    mass_matrix = np.zeros((n, n))
+    mass_matrix = packed[at_mass:size].reshape(n, n)
+    mass_matrix[:] = 0.0
     lever = np.empty((n, 3))
     spun = np.empty((n, 3))
     for i in range(n):
@@ -235,7 +248,7 @@ def chain_terms(
         accel[j, 0], accel[j, 1], accel[j, 2] = acc
         origin = _row(origins, j)
     # Inward: the force and the moment about its joint's origin each link passes on.
-    bias = np.empty(n)
+    bias = packed[at_bias:at_jacobian]
     passed_force = (0.0, 0.0, 0.0)
     passed_moment = (0.0, 0.0, 0.0)
     for j in range(n - 1, -1, -1):
@@ -260,5 +273,7 @@ def chain_terms(
             lift = _cross(_row(axes, j), _sub(at, _row(origins, j)))
             bias[j] += lift[2] * weight
 
-    position = np.array(point)
-    return position, matrix_to_quat(rotations[last]), jacobian, mass_matrix, bias, twist
+    for r in range(3):
+        packed[at_position + r] = point[r] - offset[r]
+    packed[at_orientation:at_twist] = matrix_to_quat(rotations[last])
+    return packed

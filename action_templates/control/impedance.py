@@ -33,7 +33,7 @@ import numpy as np
 from .damping import damping_from_factor, operational_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .geometry import orientation_error
-from .state import CartesianTarget, ControlOutput, RobotState, Vector
+from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
 
 
 @dataclass(frozen=True)
@@ -81,14 +81,7 @@ def task_torque(
 
 @numba.njit(cache=True)
 def impedance_torque(
-    jacobian: Vector,
-    mass_matrix: Vector,
-    bias_torque: Vector,
-    q: Vector,
-    dq: Vector,
-    position: Vector,
-    orientation: Vector,
-    twist: Vector,
+    state: Vector,
     target_position: Vector,
     target_orientation: Vector,
     target_velocity: Vector,
@@ -102,8 +95,12 @@ def impedance_torque(
     feed_z: float,
 ) -> tuple[Vector, float]:
     """Return eq. 1's joint torques and its spring's vertical force (N) for one step
-    (module doc); ``stiffness`` is K_x's diagonal, ``feed_z`` f_d,3 (N), ``modes`` the
-    damping design's eigenvectors, a warm start kept from step to step."""
+    (module doc) from a packed arm ``state`` (:class:`~.state.RobotState`); ``stiffness`` is
+    K_x's diagonal, ``feed_z`` f_d,3 (N), ``modes`` the damping design's eigenvectors, a
+    warm start kept from step to step."""
+    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(
+        state, posture.size
+    )
     error = np.empty(6)
     error[:3] = position - target_position
     error[3:] = orientation_error(orientation, target_orientation)
@@ -166,14 +163,7 @@ class ImpedanceController:
             feed_z = self.feed_forward.force_z(target.position[2], state)
         gains = self.gains
         torque, spring_z = impedance_torque(
-            state.jacobian,
-            state.mass_matrix,
-            state.bias_torque,
-            state.q,
-            state.dq,
-            state.position,
-            state.orientation,
-            state.twist,
+            state.packed,
             target.position,
             target.orientation,
             target.velocity,

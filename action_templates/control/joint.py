@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .state import RobotState, Vector
+import numba
+
+from .state import RobotState, Vector, unpack
 
 
 def minimum_jerk(
@@ -27,6 +29,14 @@ class JointController:
 
     def torque(self, state: RobotState, q: Vector, dq: Vector, ddq: Vector) -> Vector:
         """Return joint torques (N·m) tracking q, q̇, q̈ (rad, rad/s, rad/s²)."""
-        w = self.bandwidth_rad_s
-        command = ddq + 2 * w * (dq - state.dq) + w * w * (q - state.q)
-        return state.mass_matrix @ command + state.bias_torque
+        return computed_torque(state.packed, q, dq, ddq, self.bandwidth_rad_s)
+
+
+@numba.njit(cache=True)
+def computed_torque(
+    state: Vector, q_d: Vector, dq_d: Vector, ddq_d: Vector, bandwidth: float
+) -> Vector:
+    """Return M(q) (q̈_d + 2ω (q̇_d − q̇) + ω² (q_d − q)) + τ_bias from a packed arm state."""
+    q, dq, _, _, _, bias, _, mass_matrix = unpack(state, q_d.size)
+    w = bandwidth
+    return mass_matrix @ (ddq_d + 2 * w * (dq_d - dq) + w * w * (q_d - q)) + bias

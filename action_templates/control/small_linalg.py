@@ -81,15 +81,19 @@ def symmetric_eigen(matrix: Vector, vectors: Vector) -> Vector:
     Vᵀ A V already nearly diagonal — and leaves with A = V diag(λ) Vᵀ to rounding.
     """
     n = matrix.shape[0]
-    work = np.empty((n, n))
+    turned = np.empty((n, n))  # A V
+    for a in range(n):
+        for j in range(n):
+            total = 0.0
+            for b in range(n):
+                total += matrix[a, b] * vectors[b, j]
+            turned[a, j] = total
+    work = np.empty((n, n))  # Vᵀ A V
     for i in range(n):
         for j in range(i, n):
             total = 0.0
             for a in range(n):
-                row = 0.0
-                for b in range(n):
-                    row += matrix[a, b] * vectors[b, j]
-                total += vectors[a, i] * row
+                total += vectors[a, i] * turned[a, j]
             work[i, j] = work[j, i] = total
     scale = 0.0
     for i in range(n):

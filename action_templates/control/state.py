@@ -2,15 +2,54 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 Vector = NDArray[np.float64]
 
 
-@dataclass(frozen=True, slots=True)
+@numba.njit(cache=True)
+def state_layout(dof: int) -> tuple[int, int, int, int, int, int, int, int, int]:
+    """Return where each part of a packed arm state starts, and its size, for ``dof`` joints:
+    q, q̇, tool position, quaternion, twist, bias torque, Jacobian (6 × n, row-major),
+    mass matrix (n × n, row-major)."""
+    q, dq = 0, dof
+    position = 2 * dof
+    orientation = position + 3
+    twist = orientation + 4
+    bias = twist + 6
+    jacobian = bias + dof
+    mass = jacobian + 6 * dof
+    return q, dq, position, orientation, twist, bias, jacobian, mass, mass + dof * dof
+
+
+@numba.njit(cache=True)
+def unpack(
+    packed: Vector, dof: int
+) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector, Vector, Vector]:
+    """Return views of a packed arm state: q, q̇, position, quaternion, twist, bias torque,
+    Jacobian (6 × n) and mass matrix (n × n)."""
+    q, dq, position, orientation, twist, bias, jacobian, mass, size = state_layout(dof)
+    return (
+        packed[q:dq],
+        packed[dq:position],
+        packed[position:orientation],
+        packed[orientation:twist],
+        packed[twist:bias],
+        packed[bias:jacobian],
+        packed[jacobian:mass].reshape(6, dof),
+        packed[mass:size].reshape(dof, dof),
+    )
+
+
+_layout = functools.cache(state_layout)  # the Python side's lookup, without a dispatch
+
+
 class RobotState:
     """The arm at one instant, with the tool point's pose and its Jacobian.
 
@@ -19,17 +58,64 @@ class RobotState:
     payload's weight: the torque that keeps the arm where it is; ``twist`` is the tool's
     linear and angular velocity J q̇ (m/s, rad/s). ``tool_force_z`` is the vertical force
     the wrist's sensor reads, tared for the payload (N, up positive).
+
+    The numbers live in one flat array, ``packed`` (:func:`state_layout`), which the
+    compiled controllers take whole; the named parts are views of it.
     """
 
-    q: Vector
-    dq: Vector
-    position: Vector
-    orientation: Vector  # quaternion x, y, z, w
-    jacobian: Vector
-    mass_matrix: Vector
-    bias_torque: Vector
-    twist: Vector
-    tool_force_z: float = 0.0
+    __slots__ = ("_layout", "dof", "packed", "tool_force_z")
+
+    def __init__(self, packed: Vector, dof: int, tool_force_z: float = 0.0) -> None:
+        self.packed = packed
+        self.dof = dof
+        self.tool_force_z = tool_force_z
+        self._layout = _layout(dof)
+
+    @property
+    def q(self) -> Vector:
+        """Return the joint angles, rad."""
+        return self.packed[: self.dof]
+
+    @property
+    def dq(self) -> Vector:
+        """Return the joint rates, rad/s."""
+        return self.packed[self.dof : 2 * self.dof]
+
+    @property
+    def position(self) -> Vector:
+        """Return the tool point's position, m."""
+        start = self._layout[2]
+        return self.packed[start : start + 3]
+
+    @property
+    def orientation(self) -> Vector:
+        """Return the last link's orientation, quaternion x, y, z, w."""
+        start = self._layout[3]
+        return self.packed[start : start + 4]
+
+    @property
+    def twist(self) -> Vector:
+        """Return the tool point's linear and angular velocity, m/s and rad/s."""
+        start = self._layout[4]
+        return self.packed[start : start + 6]
+
+    @property
+    def bias_torque(self) -> Vector:
+        """Return the bias torque, N·m."""
+        start = self._layout[5]
+        return self.packed[start : start + self.dof]
+
+    @property
+    def jacobian(self) -> Vector:
+        """Return the tool point's 6 × n Jacobian."""
+        start = self._layout[6]
+        return self.packed[start : start + 6 * self.dof].reshape(6, self.dof)
+
+    @property
+    def mass_matrix(self) -> Vector:
+        """Return the joint-space inertia, kg·m²."""
+        start = self._layout[7]
+        return self.packed[start : start + self.dof * self.dof].reshape(self.dof, self.dof)
 
 
 @dataclass(frozen=True)
@@ -42,8 +128,7 @@ class CartesianTarget:
     acceleration: Vector = field(default_factory=lambda: np.zeros(3))
 
 
-@dataclass(frozen=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):
     """Joint torques (N·m) and the vertical forces behind them (N, +z up)."""
 
     torque: Vector

@@ -26,7 +26,7 @@ import numpy as np
 from .damping import operational_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
-from .state import CartesianTarget, ControlOutput, RobotState, Vector
+from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
 
 
 @dataclass
@@ -49,14 +49,7 @@ class StateSpaceController:
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
         torque, spring_z = state_space_torque(
-            state.jacobian,
-            state.mass_matrix,
-            state.bias_torque,
-            state.q,
-            state.dq,
-            state.position,
-            state.orientation,
-            state.twist,
+            state.packed,
             target.position,
             target.orientation,
             target.velocity,
@@ -74,14 +67,7 @@ class StateSpaceController:
 
 @numba.njit(cache=True)
 def state_space_torque(
-    jacobian: Vector,
-    mass_matrix: Vector,
-    bias_torque: Vector,
-    q: Vector,
-    dq: Vector,
-    position: Vector,
-    orientation: Vector,
-    twist: Vector,
+    state: Vector,
     target_position: Vector,
     target_orientation: Vector,
     target_velocity: Vector,
@@ -95,7 +81,11 @@ def state_space_torque(
     nullspace_damping: float,
 ) -> tuple[Vector, float]:
     """Return the joint torques and the task wrench's vertical force (N) for one step,
-    advancing the error's ``integral`` in place (module doc)."""
+    advancing the error's ``integral`` in place (module doc); ``state`` is the packed arm
+    state (:class:`~.state.RobotState`)."""
+    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(
+        state, posture.size
+    )
     w = bandwidth
     error = np.empty(6)
     error[:3] = target_position - position

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -18,16 +16,33 @@ STOW_POSTURE = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.0, 0.0])
 FACE = np.array([0.0, 0.0, FLANGE_OFFSET_M])
 
 
-@dataclass
+#: The docking face to the spike's tip, m.
+DOCK_TO_TIP_M = GeophoneGeometry().dock_to_tip_m
+
+
 class HeldGeophone:
     """What the robot knows of the geophone it holds: its spike axis in the flange frame."""
 
-    name: str
-    spike_in_flange: Vector = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    def __init__(self, name: str, spike_in_flange: Vector | None = None) -> None:
+        self.name = name
+        self.spike_in_flange = (
+            np.array([0.0, 0.0, 1.0]) if spike_in_flange is None else spike_in_flange
+        )
+
+    @property
+    def spike_in_flange(self) -> Vector:
+        """Return the spike's estimated direction in link 7's frame (unit, face to tip)."""
+        return self._spike_in_flange
+
+    @spike_in_flange.setter
+    def spike_in_flange(self, direction: Vector) -> None:
+        self._spike_in_flange = np.asarray(direction, dtype=float)
+        self._tip = FACE + DOCK_TO_TIP_M * self._spike_in_flange
+        self._tip.flags.writeable = False
 
     def tip_in_flange(self) -> Vector:
         """Return the estimated spike tip in link 7's frame (m): face + length × direction."""
-        return FACE + GeophoneGeometry().dock_to_tip_m * self.spike_in_flange
+        return self._tip
 
 
 #: The tool point of a geophone held as designed (spike along the flange axis), link 7 frame.

@@ -204,8 +204,7 @@ class Robot:
         """Return the controller's view of the arm at the tool point, in the believed world,
         with the wrist sensor's tared vertical force."""
         force = 0.0 if self.held is None else self.sensed_force_z()
-        offset = self.odometry_error if self.odometry_error.any() else None
-        return self.scene.arm.robot_state(self.tool_point(), offset, force)
+        return self.scene.arm.robot_state(self.tool_point(), self.odometry_error, force)
 
     def follow(
         self,
@@ -350,9 +349,7 @@ class Robot:
         if self.held is None:
             return 0.0
         geophone = self.scene.geophones[self.held.name]
-        force = (
-            self.scene.docking_force(self.held.name)[2] + geophone.mass_kg * self.scene.gravity_m_s2
-        )
+        force = geophone.dock_force_z() + geophone.mass_kg * self.scene.gravity_m_s2
         if self.force_noise_n > 0.0:
             force += self._noise.normal(0.0, self.force_noise_n)
         return float(force)

@@ -18,6 +18,9 @@ from ..control.state import RobotState
 
 Vector = NDArray[np.float64]
 
+#: No offset of the observer's frame, m.
+ORIGIN = np.zeros(3)
+ORIGIN.flags.writeable = False
 #: A posture with the flange pointing down in front of the base, rad.
 READY_POSTURE = np.array([0.0, 0.55, 0.0, -1.55, 0.0, 1.05, 0.0])
 
@@ -99,28 +102,47 @@ class Arm:
         )
         self._base_position, self._base_rotation = self._read_base_pose()
 
-    def terms(
-        self, q: Vector, dq: Vector, point_link: Vector
-    ) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector]:
-        """Return a link-7 point's world position and link 7's quaternion, the point's
-        Jacobian, M(q), the bias torque with the payload's weight, and the point's twist
-        (:func:`~..control.chain.chain_terms`)."""
+    def state(
+        self,
+        joints: Vector,
+        point_link: Vector,
+        offset: Vector = ORIGIN,
+        tool_force_z: float = 0.0,
+    ) -> RobotState:
+        """Return the controller's view of the arm at joint angles and rates ``joints``
+        (q then q̇) for a point in link 7's frame (:func:`~..control.chain.chain_terms`)."""
         model = self.model
-        return chain_terms(
+        packed = chain_terms(
             model.joint_rotation,
             model.joint_position,
             model.axis,
             model.mass,
             model.com,
             model.inertia,
-            q,
-            dq,
+            joints,
             self._base_position,
             self._base_rotation,
             point_link,
             self.payload_mass_kg,
             self.payload_com_link_m,
             self.gravity_m_s2,
+            offset,
+        )
+        return RobotState(packed, self.dof, tool_force_z)
+
+    def terms(
+        self, q: Vector, dq: Vector, point_link: Vector
+    ) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector]:
+        """Return a link-7 point's world position and link 7's quaternion, the point's
+        Jacobian, M(q), the bias torque with the payload's weight, and the point's twist."""
+        state = self.state(np.concatenate([q, dq]), np.asarray(point_link, dtype=float))
+        return (
+            state.position,
+            state.orientation,
+            state.jacobian,
+            state.mass_matrix,
+            state.bias_torque,
+            state.twist,
         )
 
     @property
@@ -197,14 +219,10 @@ class Arm:
         ``offset`` (m) is subtracted from the tool position (the odometry error, so that the
         state is in the believed world); ``tool_force_z`` is the wrist sensor's reading (N).
         """
-        q, dq = self.joint_state()
-        position, orientation, jacobian, mass_matrix, bias, twist = self.terms(
-            q, dq, tool_point_link
-        )
-        if offset is not None:
-            position = position - offset
-        return RobotState(
-            q, dq, position, orientation, jacobian, mass_matrix, bias, twist, tool_force_z
+        states = pybullet.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        joints = np.array([s[0] for s in states] + [s[1] for s in states])
+        return self.state(
+            joints, tool_point_link, ORIGIN if offset is None else offset, tool_force_z
         )
 
     def apply_torque(self, torque: Vector) -> None:
@@ -213,7 +231,7 @@ class Arm:
             self.body,
             self.joints,
             pybullet.TORQUE_CONTROL,
-            forces=[float(t) for t in torque],
+            forces=torque.tolist(),
             physicsClientId=self.client,
         )
 

@@ -205,6 +205,12 @@ class Geophone:
             return np.zeros(3)
         return np.array(pybullet.getConstraintState(self._dock, physicsClientId=self.client)[:3])
 
+    def dock_force_z(self) -> float:
+        """Return the vertical part of :meth:`dock_force`, N."""
+        if self._dock is None:
+            return 0.0
+        return pybullet.getConstraintState(self._dock, physicsClientId=self.client)[2]
+
     def tip_in_flange(self) -> Vector:
         """Return the spike tip's position in link 7's frame when docked, m."""
         return np.array([0.0, 0.0, FLANGE_OFFSET_M + self.geometry.dock_to_tip_m])
