@@ -25,6 +25,7 @@ from typing import Any
 from ..errors import PlanningError
 from ..model.actions import GroundedAction, ground
 from ..model.logic import Fact, LogicError, State, parse_fact, parse_literal
+from ..model.search import cheapest_plan
 from ..network.layout import XY, Layout
 from ..network.sites import (
     PlacedReceiver,
@@ -125,6 +126,85 @@ def leg_actions(
     ]
 
 
+def renamed(action: GroundedAction, names: Mapping[str, str]) -> GroundedAction:
+    """Return ``action`` with its objects renamed by ``names`` (others kept)."""
+
+    def facts(part: frozenset[Fact]) -> frozenset[Fact]:
+        return frozenset(Fact(f.predicate, tuple(names.get(a, a) for a in f.args)) for f in part)
+
+    return GroundedAction(
+        action.header,
+        tuple((parameter, names.get(o, o)) for parameter, o in action.binding),
+        facts(action.positive),
+        facts(action.negative),
+        facts(action.add),
+        facts(action.delete),
+    )
+
+
+class LegPatterns:
+    """The symbolic search of legs that differ only in their objects' names, done once.
+
+    A leg's objects besides the rover and the lander (its start, its end, its geophones, in
+    that order) are renamed by their place in that order. Two legs share a pattern when
+    their objects' types, their facts and sub-goals so renamed are equal and their grounded
+    actions' names sort in the same order: :func:`~..model.search.cheapest_plan` looks at
+    facts only by equality and at names only to order them (its ties), so it makes the
+    same choices for both, and the plan of one, renamed, is the other's.
+    """
+
+    def __init__(self, registry: Registry, objects: Mapping[str, str]) -> None:
+        self.registry = registry
+        self.objects = objects
+        self._actions: dict[tuple[str, ...], list[GroundedAction]] = {}
+        self._plans: dict[tuple[Any, ...], list[GroundedAction]] = {}
+
+    def proposer(
+        self, state: State, goal: frozenset[Fact], places: Sequence[str], geophones: Sequence[str]
+    ) -> Callable[[frozenset[str]], list[GroundedAction]]:
+        """Return ``propose(banned)`` for :meth:`.steps.StepPlanner.plan_proposed`: the
+        cheapest plan from ``state`` to ``goal`` by the actions of a leg among ``places``
+        with ``geophones`` that are not named in ``banned``."""
+        roles = [o for o in dict.fromkeys((*places, *geophones)) if o not in (ROVER, LANDER)]
+        to_role = {o: f"?{i}" for i, o in enumerate(roles)}
+        to_object = {r: o for o, r in to_role.items()}
+        types = tuple(self.objects[o] for o in roles)
+        if types not in self._actions:
+            fixed = {o: self.objects[o] for o in (ROVER, LANDER) if o in self.objects}
+            kinds = fixed | {to_role[o]: kind for o, kind in zip(roles, types, strict=True)}
+            self._actions[types] = leg_actions(self.registry, kinds, list(to_object), [])
+        actions = self._actions[types]
+        names = [_name(a, to_object) for a in actions]
+        by_name = dict(zip(names, actions, strict=True))
+        order = tuple(sorted(range(len(names)), key=names.__getitem__))
+        pattern = (types, _facts(state, to_role), _facts(goal, to_role), order)
+
+        def propose(banned: frozenset[str]) -> list[GroundedAction]:
+            key = (pattern, frozenset(by_name[n].name for n in banned))
+            if key in self._plans:
+                return [renamed(a, to_object) for a in self._plans[key]]
+            # The first leg of a pattern is searched in its own names: the search breaks
+            # ties by the names' order, which the placeholders' names need not keep.
+            real = leg_actions(self.registry, dict(self.objects), places, geophones)
+            plan = cheapest_plan(state, goal, [a for a in real if a.name not in banned])
+            self._plans[key] = [by_name[a.name] for a in plan]
+            return plan
+
+        return propose
+
+
+def _facts(facts: frozenset[Fact], names: Mapping[str, str]) -> frozenset[Fact]:
+    """Return ``facts`` with their objects renamed by ``names`` (others kept)."""
+    return frozenset(Fact(f.predicate, tuple(names.get(a, a) for a in f.args)) for f in facts)
+
+
+def _name(action: GroundedAction, names: Mapping[str, str]) -> str:
+    """Return the name ``action`` has with its objects renamed by ``names``, as
+    :attr:`GroundedAction.name` spells it."""
+    objects = ", ".join(names.get(o, o) for _, o in action.binding)
+    return f"{action.header.name}({objects})"
+
+
 def symbolic_problem(
     registry: Registry, receivers: Sequence[str], capacity: int
 ) -> tuple[dict[str, str], State]:
@@ -200,6 +280,7 @@ def chain_templates(
             (i for i, names in enumerate(involved_in) if set(fact.args) <= names), default=-1
         )
         late_goals.setdefault(last if last >= 0 else len(legs) - 1, set()).add(fact)
+    patterns = LegPatterns(registry, objects)
     steps: list[PlannedStep] = []
     subgoals: dict[str, frozenset[Fact]] = {}
     assignment: dict[str, str] = {}
@@ -223,15 +304,15 @@ def chain_templates(
             subgoal = goal_of_station(geophone, end)
         subgoal |= late_goals.get(index, set())
         involved = involved_in[index] | set(geophones)
-        actions = leg_actions(registry, objects, sorted({start, end, LANDER}), geophones)
         local = frozenset(
             fact
             for size in range(arity + 1)
             for key in itertools.combinations(sorted(involved), size)
             for fact in by_args.get(frozenset(key), ())
         )
+        propose = patterns.proposer(local, frozenset(subgoal), [start, end], geophones)
         try:
-            part = planner.plan(local, subgoal, actions, base)
+            part = planner.plan_proposed(propose, base)
         except PlanningError as exc:
             raise PlanningError(f"leg {leg.start} → {leg.end}: {exc}") from None
         for step in part:

@@ -12,7 +12,7 @@ alternative template (or an alternative order) is found if one exists.
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -104,19 +104,38 @@ class StepPlanner:
         :class:`PlanningError` naming why the last candidate plans failed.
         """
         goal = frozenset(goal)
+
+        def propose(banned: frozenset[str]) -> list[GroundedAction]:
+            return cheapest_plan(state, goal, [a for a in actions if a.name not in banned])
+
+        return self.plan_proposed(propose, base_pose, given, avoid)
+
+    def plan_proposed(
+        self,
+        propose: Callable[[frozenset[str]], list[GroundedAction]],
+        base_pose: BasePose,
+        given: Given | None = None,
+        avoid: frozenset[tuple[str, Hashable]] = frozenset(),
+    ) -> list[PlannedStep]:
+        """Return the first of ``propose``'s symbolic plans whose steps are all feasible.
+
+        ``propose(banned)`` returns the cheapest plan that uses no action named in
+        ``banned``, or raises :class:`NoPlan`; after a plan fails, the action that failed
+        deepest is banned and it is asked again. As :meth:`plan` otherwise.
+        """
         given = given or Given()
-        banned: set[str] = set()
+        banned: frozenset[str] = frozenset()
         reasons: list[str] = []
         while True:
             try:
-                symbolic = cheapest_plan(state, goal, [a for a in actions if a.name not in banned])
+                symbolic = propose(banned)
             except NoPlan as exc:
                 detail = "; ".join(reasons) if reasons else str(exc)
                 raise PlanningError(detail) from None
             steps, failed_at, reason = self._options(symbolic, base_pose, given, avoid)
             if steps is not None:
                 return steps
-            banned.add(symbolic[failed_at].name)
+            banned |= {symbolic[failed_at].name}
             reasons.append(f"{symbolic[failed_at].name}: {reason}")
 
     def _options(self, symbolic, base_pose, given, avoid):
