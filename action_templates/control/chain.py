@@ -64,42 +64,42 @@ class SerialChain:
 
 
 # 3-vectors as tuples of floats inside the kernel: no arrays allocated per joint.
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _sub(a, b):
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _scale(k, a):
     return (k * a[0], k * a[1], k * a[2])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _row(array, i):
     return (array[i, 0], array[i, 1], array[i, 2])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _vec(array):
     return (array[0], array[1], array[2])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _apply(matrix, v):
     """Return matrix @ v for a 3 × 3 array and a 3-tuple."""
     return (
@@ -109,7 +109,7 @@ def _apply(matrix, v):
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _link_frames(chain_rotation, chain_position, axis, q, base_position, base_rotation):
     """Return each link's world rotation (n × 3 × 3) and origin (n × 3)."""
     n = q.size
@@ -143,7 +143,7 @@ def _link_frames(chain_rotation, chain_position, axis, q, base_position, base_ro
     return rotations, origins
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def chain_terms(
     chain_rotation,
     chain_position,

@@ -29,7 +29,7 @@ Vector = NDArray[np.float64]
 SINGULAR_RCOND = 1e-6
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def operational_inertia(
     jacobian: Vector, mass_matrix: Vector
 ) -> tuple[Vector, Vector, Vector, Vector, bool]:
@@ -44,8 +44,14 @@ def operational_inertia(
     if not cholesky(mass_matrix, factor):
         raise ValueError("the joint-space inertia is not positive definite")
     mobility_t = np.empty((dof, n))
-    cholesky_solve(factor, np.ascontiguousarray(jacobian.T), mobility_t)
-    mobility = jacobian @ mobility_t
+    cholesky_solve(factor, jacobian.T, mobility_t)
+    mobility = np.empty((n, n))  # J M⁻¹ Jᵀ
+    for i in range(n):
+        for j in range(i, n):
+            total = 0.0
+            for k in range(dof):
+                total += jacobian[i, k] * mobility_t[k, j]
+            mobility[i, j] = mobility[j, i] = total
     root = np.empty((n, n))
     regular = cholesky(mobility, root)
     if regular:
@@ -59,37 +65,65 @@ def operational_inertia(
         return mobility_t, inertia, np.zeros((n, n)), np.zeros((n, n)), False
     inverse = np.empty((n, n))
     lower_inverse(root, inverse)
-    inertia = np.ascontiguousarray(inverse.T) @ inverse
-    return mobility_t, inertia, np.ascontiguousarray(inverse.T), np.ascontiguousarray(root.T), True
+    inertia = np.empty((n, n))  # L⁻ᵀ L⁻¹, L⁻¹ lower triangular
+    for i in range(n):
+        for j in range(i, n):
+            total = 0.0
+            for k in range(j, n):
+                total += inverse[k, i] * inverse[k, j]
+            inertia[i, j] = inertia[j, i] = total
+    return mobility_t, inertia, inverse.T, root.T, True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def cartesian_inertia(jacobian: Vector, mass_matrix: Vector) -> Vector:
     """Return Λ = (J M⁻¹ Jᵀ)⁻¹, pseudo-inverted near singularities."""
     return operational_inertia(jacobian, mass_matrix)[1]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def damping_from_factor(
     stiffness: Vector, factor: Vector, factor_inverse: Vector, ratio: float, modes: Vector
 ) -> Vector:
     """Return D for Λ = F Fᵀ (module doc); ``modes`` (orthogonal, n × n) is a warm start for
     the eigenvectors U and leaves holding them."""
-    reduced = factor_inverse @ stiffness @ np.ascontiguousarray(factor_inverse.T)
+    n = stiffness.shape[0]
+    scaled = np.empty((n, n))  # K F⁻ᵀ
+    for a in range(n):
+        for j in range(n):
+            total = 0.0
+            for b in range(n):
+                total += stiffness[a, b] * factor_inverse[j, b]
+            scaled[a, j] = total
+    reduced = np.empty((n, n))  # F⁻¹ K F⁻ᵀ
+    for i in range(n):
+        for j in range(i, n):
+            total = 0.0
+            for a in range(n):
+                total += factor_inverse[i, a] * scaled[a, j]
+            reduced[i, j] = reduced[j, i] = total
     eigenvalues = symmetric_eigen(reduced, modes)
-    shape = factor @ modes
-    n = eigenvalues.size
+    shape = np.empty((n, n))  # F U
+    for i in range(n):
+        for k in range(n):
+            total = 0.0
+            for a in range(n):
+                total += factor[i, a] * modes[a, k]
+            shape[i, k] = total
+    gains = np.empty(n)
+    for k in range(n):
+        gains[k] = 2.0 * ratio * math.sqrt(max(eigenvalues[k], 0.0))
     damping = np.empty((n, n))
     for i in range(n):
         for j in range(i, n):
             total = 0.0
             for k in range(n):
-                total += shape[i, k] * shape[j, k] * math.sqrt(max(eigenvalues[k], 0.0))
-            damping[i, j] = damping[j, i] = 2.0 * ratio * total
+                total += shape[i, k] * shape[j, k] * gains[k]
+            damping[i, j] = damping[j, i] = total
     return damping
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def double_diagonal_damping(stiffness: Vector, inertia: Vector, damping_ratio: float) -> Vector:
     """Return D with damping ratio ξ on every mode of (Λ, K), from Λ itself."""
     n = inertia.shape[0]

@@ -58,7 +58,7 @@ class ImpedanceGains:
         return np.array([*self.translational_n_m, *self.rotational_nm_rad])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def task_torque(
     jacobian: Vector,
     bias_torque: Vector,
@@ -74,12 +74,24 @@ def task_torque(
     """Return τ = Jᵀ f + Nᵀ (k (q₀ − q) − d q̇) + τ_bias for a task wrench f (N, N·m), with
     the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ (``mobility_t`` is
     M⁻¹ Jᵀ): Nᵀ h = h − Jᵀ Λ (M⁻¹ Jᵀ)ᵀ h."""
+    n, dof = jacobian.shape
     hold = nullspace_stiffness * (posture - q) - nullspace_damping * dq
-    through_task = inertia @ (np.ascontiguousarray(mobility_t.T) @ hold)
-    return jacobian.T @ (wrench - through_task) + hold + bias_torque
+    seen = np.zeros(n)  # (M⁻¹ Jᵀ)ᵀ h
+    for i in range(n):
+        for k in range(dof):
+            seen[i] += mobility_t[k, i] * hold[k]
+    net = wrench.copy()  # f − Λ (M⁻¹ Jᵀ)ᵀ h
+    for i in range(n):
+        for j in range(n):
+            net[i] -= inertia[i, j] * seen[j]
+    torque = hold + bias_torque
+    for k in range(dof):
+        for i in range(n):
+            torque[k] += jacobian[i, k] * net[i]
+    return torque
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def impedance_torque(
     state: Vector,
     target_position: Vector,
@@ -113,7 +125,12 @@ def impedance_torque(
         raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
     damping = damping_from_factor(np.diag(stiffness), factor, factor_inverse, damping_ratio, modes)
     spring = -stiffness * error
-    wrench = spring - damping @ velocity_error + inertia[:, :3] @ target_acceleration
+    wrench = spring.copy()  # − D (ẋ − ẋ_d) + Λ ẍ_d, and the feed-forward
+    for i in range(6):
+        for j in range(6):
+            wrench[i] -= damping[i, j] * velocity_error[j]
+        for j in range(3):
+            wrench[i] += inertia[i, j] * target_acceleration[j]
     wrench[2] += feed_z
     torque = task_torque(
         jacobian,

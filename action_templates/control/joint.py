@@ -32,7 +32,7 @@ class JointController:
         return computed_torque(state.packed, q, dq, ddq, self.bandwidth_rad_s)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def computed_torque(
     state: Vector, q_d: Vector, dq_d: Vector, ddq_d: Vector, bandwidth: float
 ) -> Vector:

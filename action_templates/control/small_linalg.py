@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 Vector = NDArray[np.float64]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def cholesky(matrix: Vector, factor: Vector) -> bool:
     """Write the lower Cholesky factor L of a symmetric matrix (A = L Lᵀ) into ``factor``;
     return False, leaving ``factor`` partly written, if A is not positive definite."""
@@ -39,7 +39,7 @@ def cholesky(matrix: Vector, factor: Vector) -> bool:
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def lower_inverse(factor: Vector, inverse: Vector) -> None:
     """Write the inverse of a lower-triangular matrix into ``inverse`` (lower too)."""
     n = factor.shape[0]
@@ -54,7 +54,7 @@ def lower_inverse(factor: Vector, inverse: Vector) -> None:
             inverse[i, j] = total / factor[i, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def cholesky_solve(factor: Vector, right: Vector, out: Vector) -> None:
     """Solve A X = B for X given A's lower Cholesky factor; B (n × k) into ``out``."""
     n, k = right.shape
@@ -71,7 +71,7 @@ def cholesky_solve(factor: Vector, right: Vector, out: Vector) -> None:
             out[i, c] = total / factor[i, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def symmetric_eigen(matrix: Vector, vectors: Vector) -> Vector:
     """Return the eigenvalues of a symmetric matrix A and turn ``vectors`` into its
     eigenvectors (columns), by cyclic Jacobi rotations (Golub & Van Loan, *Matrix

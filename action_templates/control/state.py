@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 Vector = NDArray[np.float64]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def state_layout(dof: int) -> tuple[int, int, int, int, int, int, int, int, int]:
     """Return where each part of a packed arm state starts, and its size, for ``dof`` joints:
     q, q̇, tool position, quaternion, twist, bias torque, Jacobian (6 × n, row-major),
@@ -28,7 +28,7 @@ def state_layout(dof: int) -> tuple[int, int, int, int, int, int, int, int, int]
     return q, dq, position, orientation, twist, bias, jacobian, mass, mass + dof * dof
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def unpack(
     packed: Vector, dof: int
 ) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector, Vector, Vector]:

@@ -65,7 +65,7 @@ class StateSpaceController:
         return ControlOutput(torque, spring_z=spring_z)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def state_space_torque(
     state: Vector,
     target_position: Vector,

@@ -56,6 +56,15 @@ class Arm:
             pybullet.getMatrixFromQuaternion(info[4], physicsClientId=client)
         ).reshape(3, 3)
         self.model = self._serial_chain()
+        model = self.model
+        self._chain = (
+            model.joint_rotation,
+            model.joint_position,
+            model.axis,
+            model.mass,
+            model.com,
+            model.inertia,
+        )
         self._base_position, self._base_rotation = self._read_base_pose()
         self.payload_mass_kg = 0.0
         self.payload_com_link_m = np.zeros(3)
@@ -111,14 +120,8 @@ class Arm:
     ) -> RobotState:
         """Return the controller's view of the arm at joint angles and rates ``joints``
         (q then q̇) for a point in link 7's frame (:func:`~..control.chain.chain_terms`)."""
-        model = self.model
         packed = chain_terms(
-            model.joint_rotation,
-            model.joint_position,
-            model.axis,
-            model.mass,
-            model.com,
-            model.inertia,
+            *self._chain,
             joints,
             self._base_position,
             self._base_rotation,

@@ -97,7 +97,7 @@ class Jam:
     excess_n: float
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _closest_on_segment(
     rho: float, h: float, r0: float, h0: float, r1: float, h1: float
 ) -> tuple[float, float]:
@@ -109,7 +109,7 @@ def _closest_on_segment(
     return r0 + t * dr, h0 + t * dh
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def spike_point_distance(
     radius: float, half_angle: float, length: float, rho: float, h: float
 ) -> tuple[float, float, float, float, float]:
