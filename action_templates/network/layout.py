@@ -79,10 +79,8 @@ class TerrainSpec:
 
     def contains(self, point: XY, margin_m: float = 0.0) -> bool:
         """Return whether ``point`` lies on the terrain, ``margin_m`` inside its edge."""
-        return all(
-            abs(p - c) <= s / 2 - margin_m
-            for p, c, s in zip(point, self.center, self.size_m, strict=True)
-        )
+        (x, y), (cx, cy), (sx, sy) = point, self.center, self.size_m
+        return abs(x - cx) <= sx / 2 - margin_m and abs(y - cy) <= sy / 2 - margin_m
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import PlanningError
 from .layout import XY, Layout, Station, distance
@@ -94,13 +95,22 @@ def check_layout(layout: Layout) -> None:
                     f"receiver {receiver.name}: {gap:.2f} m from source {source.name}; "
                     "a geophone needs 0.5 m"
                 )
-    for i, a in enumerate(layout.receivers):
-        for b in layout.receivers[i + 1 :]:
-            if distance(a.position, b.position) < 2 * layout.tolerances.distance_m + 0.1:
-                raise PlanningError(
-                    f"receivers {a.name} and {b.name} are {distance(a.position, b.position):.2f} m "
-                    "apart: their tolerance discs overlap"
-                )
+    closest = 2 * layout.tolerances.distance_m + 0.1
+    receivers = layout.receivers
+    points = np.array([r.position for r in receivers], dtype=float).reshape(-1, 2)
+    # The tree finds the pairs within a hair more than ``closest``; the exact test follows.
+    near = cKDTree(points).query_pairs(closest * (1 + 1e-9), output_type="ndarray")
+    pairs = sorted(
+        (int(i), int(j))
+        for i, j in near
+        if distance(receivers[i].position, receivers[j].position) < closest
+    )
+    if pairs:
+        a, b = receivers[pairs[0][0]], receivers[pairs[0][1]]
+        raise PlanningError(
+            f"receivers {a.name} and {b.name} are {distance(a.position, b.position):.2f} m "
+            "apart: their tolerance discs overlap"
+        )
     if math.isclose(layout.tolerances.distance_m, 0.0):
         raise PlanningError("tolerances.distance_m must be positive")
 
