@@ -129,16 +129,13 @@ def leg_actions(
 def renamed(action: GroundedAction, names: Mapping[str, str]) -> GroundedAction:
     """Return ``action`` with its objects renamed by ``names`` (others kept)."""
 
-    def facts(part: frozenset[Fact]) -> frozenset[Fact]:
-        return frozenset(Fact(f.predicate, tuple(names.get(a, a) for a in f.args)) for f in part)
-
     return GroundedAction(
         action.header,
         tuple((parameter, names.get(o, o)) for parameter, o in action.binding),
-        facts(action.positive),
-        facts(action.negative),
-        facts(action.add),
-        facts(action.delete),
+        _facts(action.positive, names),
+        _facts(action.negative, names),
+        _facts(action.add, names),
+        _facts(action.delete, names),
     )
 
 
@@ -195,7 +192,8 @@ class LegPatterns:
 
 def _facts(facts: frozenset[Fact], names: Mapping[str, str]) -> frozenset[Fact]:
     """Return ``facts`` with their objects renamed by ``names`` (others kept)."""
-    return frozenset(Fact(f.predicate, tuple(names.get(a, a) for a in f.args)) for f in facts)
+    name = names.get
+    return frozenset([Fact(f.predicate, tuple([name(a, a) for a in f.args])) for f in facts])
 
 
 def _name(action: GroundedAction, names: Mapping[str, str]) -> str:

@@ -149,7 +149,8 @@ class StepPlanner:
             feasibility = self.model(action.header.name).feasible(
                 self.situation(action, base, known)
             )
-            options = [o for o in feasibility.options if (action.name, o.key) not in avoid]
+            name = action.name
+            options = [o for o in feasibility.options if (name, o.key) not in avoid]
             if not options and i >= deepest[0]:
                 deepest[:] = [i, feasibility.reason or "every option was tried"]
             for option in options:
