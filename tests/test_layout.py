@@ -180,7 +180,7 @@ def test_plan_writes_pddl(tmp_path, capsys):
         assert depth == 0
     for action in ("drive_to", "grasp_geophone", "imu_realign", "place", "insert"):
         assert f"(:action {action}" in domain
-    assert "(deployed g3 site_G3)" in problem
+    assert "(station_met site_G3)" in problem
     out = capsys.readouterr().out
     assert "21 steps" in out  # 7 a station, localise among them
     layout = load_layout(APOLLO)
