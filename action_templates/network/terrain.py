@@ -73,6 +73,7 @@ class Terrain:
         self.heights = heights
         self._x0, self._dx = float(self.x[0]), float(self.dx)
         self._y0, self._dy = float(self.y[0]), float(self.dy)
+        self._fx_max, self._fy_max = len(self.x) - 1.000001, len(self.y) - 1.000001
         self._rock_arrays = np.array([(*r.center, r.radius_m) for r in self.rocks]).reshape(-1, 3).T
 
     def _craters(self, spec, rng, keep_clear, clear_m) -> tuple[Crater, ...]:
@@ -130,8 +131,9 @@ class Terrain:
 
     def height_at(self, x: float, y: float) -> float:
         """Return the ground height at one point, as :meth:`height` (without arrays), m."""
-        fx = min(max((x - self._x0) / self._dx, 0.0), len(self.x) - 1.000001)
-        fy = min(max((y - self._y0) / self._dy, 0.0), len(self.y) - 1.000001)
+        fx, fy = (x - self._x0) / self._dx, (y - self._y0) / self._dy
+        fx = 0.0 if fx < 0.0 else self._fx_max if fx > self._fx_max else fx
+        fy = 0.0 if fy < 0.0 else self._fy_max if fy > self._fy_max else fy
         i, j = int(fx), int(fy)
         u, v = fx - i, fy - j
         h = self.heights.item

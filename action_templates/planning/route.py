@@ -217,8 +217,9 @@ class TraversabilityGraph:
 def _tree_path(predecessors: NDArray | list[int], node: int) -> list[int]:
     """Return the nodes from a search's source to ``node`` along its predecessors."""
     path = [node]
-    previous = int(predecessors[node])
+    append = path.append
+    previous = predecessors[node]
     while previous >= 0:
-        path.append(previous)
-        previous = int(predecessors[previous])
+        append(previous)
+        previous = predecessors[previous]
     return path[::-1]
