@@ -126,9 +126,8 @@ def leg_actions(
     ]
 
 
-def renamed(action: GroundedAction, names: Mapping[str, str]) -> GroundedAction:
+def _renamed(action: GroundedAction, names: Mapping[str, str]) -> GroundedAction:
     """Return ``action`` with its objects renamed by ``names`` (others kept)."""
-
     return GroundedAction(
         action.header,
         tuple((parameter, names.get(o, o)) for parameter, o in action.binding),
@@ -179,7 +178,7 @@ class LegPatterns:
         def propose(banned: frozenset[str]) -> list[GroundedAction]:
             key = (pattern, frozenset(by_name[n].name for n in banned))
             if key in self._plans:
-                return [renamed(a, to_object) for a in self._plans[key]]
+                return [_renamed(a, to_object) for a in self._plans[key]]
             # The first leg of a pattern is searched in its own names: the search breaks
             # ties by the names' order, which the placeholders' names need not keep.
             real = leg_actions(self.registry, dict(self.objects), places, geophones)

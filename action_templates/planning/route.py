@@ -154,10 +154,10 @@ class TraversabilityGraph:
         """Return the legs of a greedy tour visiting every site, refilling at the lander.
 
         One search from the lander, over the whole graph, serves every leg to or from it.
-        From a site the search stops at a cost limit that grows until it takes in a
-        remaining site; the first limit is twice the straight distance to the nearest
-        one, the last the cost of going by the lander, so the nearest site by cost is
-        always found, and the search stays among the cells near the rover.
+        From a site the search stops at a cost limit that grows fourfold until it takes in
+        a remaining site; the first limit is twice the straight distance to the nearest
+        one and two cells, the last the cost of going by the lander, so the nearest site by
+        cost is always found, and the search stays among the cells near the rover.
         """
         names = [name for name, _ in sites]
         targets = np.array([self.node(xy) for _, xy in sites], dtype=int)
