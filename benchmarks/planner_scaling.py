@@ -1,13 +1,22 @@
-"""Plan time against the number of receivers: our per-leg search, with and without the
-geometric checks, and the same problem in PDDL solved by Fast Downward and pyperplan.
+"""Plan time and route length against the number of receivers: our planner (its tour and the
+geometric checks) and Fast Downward and pyperplan on the same problem in PDDL.
 
-    python benchmarks/planner_scaling.py [--sizes 3 10 30 100 300 1000] [--external-limit 100]
+    python benchmarks/planner_scaling.py [--sizes 3 10 30 100 300 1000] [--geometric-limit 100]
+        [--external-limit 100] [--pyperplan-limit 10] [--timeout 120]
 
-The external planners come through unified-planning (``pip install unified-planning
-up-fast-downward up-pyperplan``): GPL-licensed, installed only for this benchmark, never a
-dependency. Where they are missing their columns say so. Each external plan is checked with
-unified-planning's validator, and so is ours. Prints one table of times measured in this run
-and the ratios to ours; nothing is asserted.
+The exported PDDL (:mod:`action_templates.planning.pddl`) leaves the route to the external
+planner: ``drive_to`` runs between any two places a drivable path joins, costing the
+traversability graph's path length, and the rack holds at most its capacity, so it solves
+the routing that our greedy tour solves, and a plan's total cost is its route length. A
+second column gives Fast Downward our tour as well: the same PDDL with roads only along the
+tour's legs. pyperplan takes no action costs: it gets the unit-cost export (the same roads,
+every action costing one). Fast Downward and pyperplan come through unified-planning (``pip
+install unified-planning up-fast-downward up-pyperplan``): GPL-licensed, installed only for
+this benchmark, never a dependency; where they are missing their columns say so. Every plan,
+ours too, is checked with unified-planning's validator against the export with route costs,
+which also gives its route length. A first column times our per-leg symbolic search alone,
+handed a straight tour, for how it scales to 1000 receivers; it is not compared with the
+external planners. Prints one table of what this run measured; nothing is asserted.
 """
 
 from __future__ import annotations
@@ -16,12 +25,20 @@ import argparse
 import math
 import tempfile
 import time
+import warnings
 from pathlib import Path
 from types import SimpleNamespace
 
 from action_templates.network.layout import Layout, Station, TerrainSpec, Tolerances
 from action_templates.paths import SOILS_DIR
-from action_templates.planning.pddl import domain_pddl, problem_pddl
+from action_templates.planning.pddl import (
+    cost_cm,
+    domain_pddl,
+    drive_lengths,
+    pddl_steps,
+    problem_pddl,
+    tour_roads,
+)
 from action_templates.planning.planner import (
     LANDER,
     NetworkPlan,
@@ -33,15 +50,18 @@ from action_templates.planning.planner import (
 from action_templates.planning.steps import PlannedStep, StepPlanner
 from action_templates.process.base import SiteMap
 from action_templates.soil.parameters import load_soil
-from action_templates.templates.registry import load_registry
+from action_templates.templates.registry import Registry, load_registry
 
 CAPACITY = 4
+DOMAIN = "geophone-deployment"
+
+Steps = list[tuple[str, tuple[str, ...]]]  # (action, arguments) of the exported domain
 
 
 class SymbolicOnly(StepPlanner):
     """The per-leg search without the process models' geometric checks."""
 
-    def __init__(self, registry) -> None:
+    def __init__(self, registry: Registry) -> None:
         super().__init__(registry, None, SiteMap({}, lambda x, y: None), {})
 
     def _options(self, symbolic, base_pose, given, avoid):
@@ -83,58 +103,163 @@ def line_layout(n: int) -> Layout:
     )
 
 
-def solve_external(engine: str, domain: Path, problem: Path, timeout_s: float):
-    """Return (seconds, plan length, valid) for a unified-planning engine, or None."""
-    try:
-        from unified_planning.io import PDDLReader
-        from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_environment
-    except ImportError:
-        return None
-    get_environment().credits_stream = None
-    get_environment().error_used_name = False  # PDDL allows an object named like a type
-    reader = PDDLReader()
-    up_problem = reader.parse_problem(str(domain), str(problem))
+def symbolic_seconds(registry: Registry, n: int) -> float:
+    """Return the time, s, of our per-leg search without geometry, handed a straight tour."""
+    names = [f"R{i}" for i in range(n)]
+    objects, initial = symbolic_problem(registry, names, CAPACITY)
+    began = time.perf_counter()
+    chain_templates(
+        SymbolicOnly(registry),
+        objects,
+        initial,
+        legs_in_order(names),
+        CAPACITY,
+        (0.0, 0.0, 0.0),
+        lambda g, s: station_goals(registry, None, g, s),
+    )
+    return time.perf_counter() - began
+
+
+def parse(domain: str, problem: str):
+    """Return the unified-planning problem of a PDDL domain and problem (texts)."""
+    from unified_planning.io import PDDLReader
+
+    with tempfile.TemporaryDirectory() as folder:
+        paths = Path(folder) / "domain.pddl", Path(folder) / "problem.pddl"
+        paths[0].write_text(domain)
+        paths[1].write_text(problem)
+        return PDDLReader().parse_problem(str(paths[0]), str(paths[1]))
+
+
+def validate(up_problem, steps: Steps) -> tuple[bool, int | None]:
+    """Return whether unified-planning's validator accepts ``steps`` for ``up_problem`` and
+    the plan's total cost (cm of route), None where the problem has no costs."""
+    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.shortcuts import PlanValidator
+
+    plan = SequentialPlan(
+        [
+            ActionInstance(
+                up_problem.action(name), [up_problem.object(a.lower()) for a in arguments]
+            )
+            for name, arguments in steps
+        ]
+    )
+    with PlanValidator(problem_kind=up_problem.kind) as validator:
+        result = validator.validate(up_problem, plan)
+    costs = list((result.metric_evaluations or {}).values())
+    return result.status.name == "VALID", int(costs[0]) if costs else None
+
+
+def solve(engine: str, up_problem, timeout_s: float) -> tuple[float, Steps | None, str]:
+    """Return (seconds, steps or None, why not) of a unified-planning engine's plan."""
+    from unified_planning.shortcuts import OneshotPlanner
+
     began = time.perf_counter()
     solved, back = up_problem, None
     if engine == "pyperplan":  # it has no negative preconditions: compile them away first
         from unified_planning.engines import CompilationKind
         from unified_planning.shortcuts import Compiler
 
-        with Compiler(
-            problem_kind=up_problem.kind,
-            compilation_kind=CompilationKind.NEGATIVE_CONDITIONS_REMOVING,
-        ) as compiler:
-            compiled = compiler.compile(up_problem, CompilationKind.NEGATIVE_CONDITIONS_REMOVING)
+        kind = CompilationKind.NEGATIVE_CONDITIONS_REMOVING
+        with Compiler(problem_kind=up_problem.kind, compilation_kind=kind) as compiler:
+            compiled = compiler.compile(up_problem, kind)
         solved, back = compiled.problem, compiled.map_back_action_instance
     with OneshotPlanner(name=engine) as planner:
+        # unified-planning's PDDL reader types every PDDL function as real, so it flags the
+        # integer drive costs as real ones, which Fast Downward's engine declines.
+        planner.skip_checks = engine == "fast-downward"
         result = planner.solve(solved, timeout=timeout_s)
     seconds = time.perf_counter() - began
     if result.plan is None:
-        return seconds, None, False
-    if back is not None:
-        result = SimpleNamespace(plan=result.plan.replace_action_instances(back))
-    with PlanValidator(problem_kind=up_problem.kind) as validator:
-        valid = validator.validate(up_problem, result.plan).status.name == "VALID"
-    return seconds, len(result.plan.actions), valid
+        reason = result.status.name.lower().replace("_", " ")
+        return seconds, None, f"timeout {timeout_s:.0f} s" if "timeout" in reason else reason
+    plan = result.plan if back is None else result.plan.replace_action_instances(back)
+    steps = [
+        (a.action.name, tuple(p.object().name for p in a.actual_parameters)) for a in plan.actions
+    ]
+    return seconds, steps, ""
 
 
-def validate_ours(steps, domain: Path, problem: Path):
-    """Return whether unified-planning's validator accepts our plan (None if not installed)."""
+def route_m(cost: int | None) -> str:
+    """Return a total cost, cm, as a route length, m."""
+    return "—" if cost is None else f"{cost / 100:.1f}"
+
+
+def compare(cost: int | None, ours: int) -> str:
+    """Return how an external route compares to ours: <, = or > and the ratio."""
+    if cost is None:
+        return "—"
+    sign = "<" if cost < ours else ">" if cost > ours else "="
+    return f"{sign} ({cost / ours:.2f}×)"
+
+
+def external_cells(
+    registry: Registry, plan: NetworkPlan, ours_s: float, args: argparse.Namespace
+) -> dict[str, str]:
+    """Return the external planners' cells of the table by column, and the validator's;
+    ``ours_s`` is our planner's time, s."""
     try:
-        from unified_planning.io import PDDLReader
-        from unified_planning.plans import ActionInstance, SequentialPlan
-        from unified_planning.shortcuts import PlanValidator, get_environment
+        from unified_planning.shortcuts import get_environment
     except ImportError:
-        return None
-    get_environment().error_used_name = False  # PDDL allows an object named like a type
-    up_problem = PDDLReader().parse_problem(str(domain), str(problem))
-    actions = []
-    for step in steps:
-        action = up_problem.action(step.template.lower())
-        objects = [up_problem.object(name.lower()) for _, name in step.action.binding]
-        actions.append(ActionInstance(action, objects))
-    with PlanValidator(problem_kind=up_problem.kind) as validator:
-        return validator.validate(up_problem, SequentialPlan(actions)).status.name == "VALID"
+        return {"FD s": "— unified-planning not installed"}
+    environment = get_environment()
+    environment.credits_stream = None
+    environment.error_used_name = False  # PDDL allows an object named like a type
+    headers = [t.header for t in registry.templates.values()]
+    roads = drive_lengths(plan)
+    n = len(plan.receivers)
+    domain = domain_pddl(DOMAIN, registry.vocabulary, headers)
+    full = parse(domain, problem_pddl(DOMAIN, plan, roads))
+    tour = parse(domain, problem_pddl(DOMAIN, plan, tour_roads(plan)))
+    unit = None
+    if n <= args.pyperplan_limit:
+        unit = parse(
+            domain_pddl(DOMAIN, registry.vocabulary, headers, costs=False),
+            problem_pddl(DOMAIN, plan, roads, costs=False),
+        )
+    valid = {"ours": validate(full, pddl_steps(plan))[0]}
+    ours = sum(cost_cm(leg.length_m) for leg in plan.legs)
+    cells = {"pyperplan s": "— over --pyperplan-limit"}
+    # (label, engine, the problem it solves, the problem its plan is checked against)
+    runs = [("FD", "fast-downward", full, full), ("FD tour", "fast-downward", tour, tour)]
+    if unit is not None:
+        runs.append(("pyperplan", "pyperplan", unit, full))
+    for label, engine, solved, checked in runs:
+        column = f"{label} s"
+        try:
+            seconds, steps, why = solve(engine, solved, args.timeout)
+        except Exception as exc:  # an engine that is not installed or fails
+            cells[column] = f"— {type(exc).__name__}: {str(exc)[:60]}"
+            continue
+        if steps is None:
+            cells[column] = f"— {why}"
+            continue
+        valid[label], cost = validate(checked, steps)
+        cells[column] = f"{seconds:.3f}"
+        cells[f"{label} route m"] = route_m(cost)
+        if label == "FD":
+            cells["FD route vs ours"] = compare(cost, ours)
+            cells["FD / ours"] = f"{seconds / ours_s:.1f}×"
+    cells["validator"] = ", ".join(f"{k} {'valid' if v else 'INVALID'}" for k, v in valid.items())
+    return cells
+
+
+COLUMNS = (
+    "receivers",
+    "ours symbolic s (tour given)",
+    "ours + geometry s",
+    "ours route m",
+    "FD s",
+    "FD route m",
+    "FD route vs ours",
+    "FD / ours",
+    "FD tour s",
+    "FD tour route m",
+    "pyperplan s",
+    "pyperplan route m",
+    "validator",
+)
 
 
 def main() -> None:
@@ -156,91 +281,44 @@ def main() -> None:
         "--pyperplan-limit",
         type=int,
         default=10,
-        help="largest network given to pyperplan (10; it needs ~17 s there)",
+        help="largest network given to pyperplan (10; it takes no time limit)",
     )
-    parser.add_argument("--timeout", type=float, default=120.0)
+    parser.add_argument(
+        "--timeout", type=float, default=120.0, help="each external planner's limit, s (120)"
+    )
     args = parser.parse_args()
+    # unified-planning warns of names shared by a type and an object, and that pyperplan
+    # takes no time limit (hence --pyperplan-limit).
+    warnings.filterwarnings("ignore", category=UserWarning, module=r"(unified_planning|up_)")
     registry = load_registry()
-    headers = [t.header for t in registry.templates.values()]
+    plan_network(line_layout(1), registry)  # load PyBullet and the arm before timing
     print(
-        f"{'receivers':>9} {'ours symbolic s':>16} {'ours + geometry s':>18} "
-        f"{'Fast Downward s':>16} {'pyperplan s':>12}  ratios FD/ours, pyperplan/ours; validity"
+        "FD: Fast Downward (unified-planning's default, lama-first) choosing the route, timed "
+        "through unified-planning (its PDDL written, translated, searched, read back). FD "
+        "tour: the same PDDL with drive_to only along our tour's legs (the order of the "
+        "trips from the lander left free). pyperplan: the unit-cost export (it takes no "
+        "action costs), its route measured in the export with costs. A route is the plan's "
+        "total drive length; 'FD route vs ours' is <, = or > ours (and the ratio); "
+        "'FD / ours' is FD's time over ours with geometry."
     )
+    print("| " + " | ".join(COLUMNS) + " |\n|" + "---|" * len(COLUMNS))
     times = {}
     for n in args.sizes:
-        names = [f"R{i}" for i in range(n)]
-        objects, initial = symbolic_problem(registry, names, CAPACITY)
-        began = time.perf_counter()
-        steps, assignment, subgoals = chain_templates(
-            SymbolicOnly(registry),
-            objects,
-            initial,
-            legs_in_order(names),
-            CAPACITY,
-            (0.0, 0.0, 0.0),
-            lambda g, s: station_goals(registry, None, g, s),
-        )
-        symbolic = time.perf_counter() - began
-        times[n] = symbolic
-        geometric = "—"
-        if n <= args.geometric_limit:
+        times[n] = symbolic_seconds(registry, n)
+        cells = {"receivers": str(n), "ours symbolic s (tour given)": f"{times[n]:.4f}"}
+        if n > args.geometric_limit:
+            cells["ours + geometry s"] = "— over --geometric-limit"
+        else:
             began = time.perf_counter()
-            plan_network(line_layout(n), registry)
-            geometric = f"{time.perf_counter() - began:.3f}"
-        goal = frozenset().union(*subgoals.values())
-        plan = NetworkPlan(
-            line_layout(n),
-            None,
-            (),
-            (),
-            objects,
-            initial,
-            goal,
-            tuple(steps),
-            assignment,
-            SiteMap({}, lambda x, y: None),
-            (0.0, 0.0, 0.0),
-        )
-        external = {"fast-downward": None, "pyperplan": None}
-        ours_valid = None
-        with tempfile.TemporaryDirectory() as folder:
-            domain, problem = Path(folder) / "domain.pddl", Path(folder) / "problem.pddl"
-            domain.write_text(domain_pddl("geophone-deployment", registry.vocabulary, headers))
-            problem.write_text(problem_pddl("geophone-deployment", plan))
-            if n <= args.external_limit:
-                ours_valid = validate_ours(steps, domain, problem)
-                for engine in external:
-                    if engine == "pyperplan" and n > args.pyperplan_limit:
-                        continue
-                    try:
-                        external[engine] = solve_external(engine, domain, problem, args.timeout)
-                    except Exception as exc:  # an engine that is not installed or fails
-                        external[engine] = ("error", str(exc)[:60], False)
-                        print(f"  {engine}: {type(exc).__name__}: {str(exc)[:100]}")
-
-        def cell(value):
-            if value is None:
-                return "—"
-            if value[0] == "error":
-                return "error"
-            return f"{value[0]:.3f}" if value[1] is not None else f">{value[0]:.0f}"
-
-        ratios = []
-        for value in external.values():
-            if value is None or value[0] == "error" or value[1] is None:
-                ratios.append("—")
+            plan = plan_network(line_layout(n), registry)
+            ours = time.perf_counter() - began
+            cells["ours + geometry s"] = f"{ours:.3f}"
+            cells["ours route m"] = route_m(sum(cost_cm(leg.length_m) for leg in plan.legs))
+            if n > args.external_limit:
+                cells["FD s"] = "— over --external-limit"
             else:
-                ratios.append(f"{value[0] / symbolic:.0f}×")
-        validity = f"ours {ours_valid}" + "".join(
-            f", {name} {value[2]}"
-            for name, value in external.items()
-            if value is not None and value[0] != "error"
-        )
-        print(
-            f"{n:>9} {symbolic:>16.4f} {geometric:>18} {cell(external['fast-downward']):>16} "
-            f"{cell(external['pyperplan']):>12}  {', '.join(ratios)}; {validity}",
-            flush=True,
-        )
+                cells |= external_cells(registry, plan, ours, args)
+        print("| " + " | ".join(str(cells.get(c, "—")) for c in COLUMNS) + " |", flush=True)
     if 100 in times and 1000 in times:
         exponent = math.log(times[1000] / times[100]) / math.log(10)
         print(
