@@ -1,12 +1,15 @@
-"""Wall time and real-time factor of a whole deployment against the number of receivers, and
-where the time goes: simulation (PyBullet steps), control (the controllers' arithmetic),
-the soil plant, planning, and recording (rerun).
+"""CPU time, wall time and real-time factor of a whole deployment against the number of
+receivers, and where the time goes: simulation (PyBullet steps), the arm's state, control
+(the controllers' arithmetic), the soil plant, planning, and recording (rerun).
 
     python benchmarks/deployment.py [--sizes 1 2 4 8]
 
-Receivers stand 3 m apart on a line on flat lunar regolith. The shares come from one
-cProfile run per size (profiling slows Python, so the wall times are taken in a separate,
-unprofiled run). Prints the figures of this run; nothing is asserted.
+First the shipped default layout (``worlds/apollo14_ase.yaml``, as the README's quickstart
+runs it, recorded), then receivers 3 m apart on a line on flat lunar regolith. CPU time is
+the process's (all its threads, rerun's writer too), so other work on the machine does not
+inflate it as it does the wall time. The shares come from one cProfile run per size
+(profiling slows Python, so the times are taken in a separate, unprofiled run). Prints the
+figures of this run; nothing is asserted.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from action_templates.templates.registry import load_registry
 
 BUCKETS = {
     "simulation": ("world.py", "step"),
-    "arm state (PyBullet J, M, ID)": ("arm.py", "robot_state"),
+    "arm state": ("arm.py", "robot_state"),
     "control": ("impedance.py", "command"),
     "control (joint space)": ("joint.py", "torque"),
     "soil plant": ("soil_plant.py", "step"),
@@ -56,9 +59,9 @@ def layout_file(n: int, folder: Path) -> Path:
 
 
 def run(path: Path, record: bool, folder: Path):
-    """Plan and deploy once; return (wall s, simulated s, ok)."""
+    """Plan and deploy once; return (CPU s, wall s, simulated s, ok)."""
     registry = load_registry()
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.process_time()
     plan = plan_network(load_layout(path), registry)
     observers = []
     recorder = None
@@ -68,9 +71,9 @@ def run(path: Path, record: bool, folder: Path):
     result = deploy_network(plan, registry, observers=observers)
     if recorder is not None:
         recorder.close()
-    wall = time.perf_counter() - began
+    wall, cpu = time.perf_counter() - began, time.process_time() - began_cpu
     simulated = sum(step.sim_time_s for step in result.steps)
-    return wall, simulated, result.ok
+    return cpu, wall, simulated, result.ok
 
 
 def shares(path: Path, folder: Path) -> dict[str, float]:
@@ -93,20 +96,22 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 4, 8])
     args = parser.parse_args()
     print(
-        f"{'receivers':>9} {'wall s':>8} {'simulated s':>12} {'RTF':>6} {'wall/receiver s':>16}"
-        "  time shares (profiled): " + ", ".join(BUCKETS)
+        f"{'layout':>16} {'CPU s':>7} {'wall s':>7} {'simulated s':>12} {'RTF (CPU)':>9} "
+        f"{'CPU/receiver s':>15}  time shares (profiled): " + ", ".join(BUCKETS)
     )
-    for n in args.sizes:
-        with tempfile.TemporaryDirectory() as name:
-            folder = Path(name)
-            path = layout_file(n, folder)
-            wall, simulated, ok = run(path, True, folder)
+    apollo = WORLDS_DIR / "apollo14_ase.yaml"
+    cases = [("apollo14_ase", apollo, len(load_layout(apollo).receivers))]
+    for name, path, n in cases + [(f"line of {n}", None, n) for n in args.sizes]:
+        with tempfile.TemporaryDirectory() as folder_name:
+            folder = Path(folder_name)
+            path = path or layout_file(n, folder)
+            cpu, wall, simulated, ok = run(path, True, folder)
             parts = shares(path, folder)
         total = parts.pop("total")
         text = ", ".join(f"{100 * parts[b] / total:.0f} %" for b in BUCKETS)
         print(
-            f"{n:>9} {wall:>8.1f} {simulated:>12.1f} {simulated / wall:>6.2f} "
-            f"{wall / n:>16.1f}  {text}{'' if ok else '  (some station failed)'}",
+            f"{name:>16} {cpu:>7.1f} {wall:>7.1f} {simulated:>12.1f} {simulated / cpu:>9.2f} "
+            f"{cpu / n:>15.2f}  {text}{'' if ok else '  (some station failed)'}",
             flush=True,
         )
 

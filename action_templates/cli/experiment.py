@@ -29,7 +29,6 @@ from ..plots import (
     plot_stiffness_sweep,
 )
 from ..progress import ProgressBar
-from ..recording.rerun_recorder import RerunRecorder
 from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, resolve_soil
@@ -220,6 +219,9 @@ def run_experiment(args: argparse.Namespace) -> int:
         print(format_summary(runs))
         print(f"wrote {summary} and {args.out / 'packings.png'}")
     if args.record:
+        # rerun takes 0.4 s to import: only a run that records pays it.
+        from ..recording.rerun_recorder import RerunRecorder
+
         with RerunRecorder(args.record, "experiment") as recorder:
             for run in runs:
                 label = f"{run.soil}/{run.result.controller}/{1000 * run.target_m:.0f}mm"

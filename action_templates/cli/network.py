@@ -17,7 +17,6 @@ from ..network.layout import load_layout
 from ..planning.pddl import write_pddl
 from ..planning.planner import plan_network
 from ..plots import plot_network_map
-from ..recording.rerun_recorder import RerunRecorder
 from ..survey.run import SurveyResult
 from ..survey.sensor import GeophoneSensor
 from ..templates.registry import load_registry
@@ -158,6 +157,9 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     print(f"network {layout.name}: {len(plan.receivers)} receivers, {len(plan.steps)} steps")
     _report_user_templates(registry, plan)
     observers = [_progress(len(plan.steps))]
+    # rerun takes 0.4 s to import: only a run that records pays it.
+    from ..recording.rerun_recorder import RerunRecorder
+
     recorder = None if args.no_record else RerunRecorder(out / "recording.rrd", layout.name)
     if recorder is not None:
         observers.append(recorder)

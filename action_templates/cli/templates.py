@@ -9,7 +9,6 @@ from pathlib import Path
 from ..errors import PlanningError
 from ..execution.events import Event, PlanReady, StepFinished
 from ..execution.single import SingleResult, deploy_one
-from ..recording.rerun_recorder import RerunRecorder
 from ..soil.parameters import resolve_soil
 from ..templates.registry import load_registry, validate_files
 
@@ -150,6 +149,9 @@ def run_deploy_one(args: argparse.Namespace) -> int:
     results: list[SingleResult] = []
     registry = load_registry(args.templates)
     observers = [_print_step]
+    # rerun takes 0.4 s to import: only a run that records pays it.
+    from ..recording.rerun_recorder import RerunRecorder
+
     recorder = RerunRecorder(args.record, f"deploy-one-{soil.name}") if args.record else None
     if recorder is not None:
         observers.append(recorder)

@@ -3,6 +3,11 @@
 The default velocity motors are switched off (VELOCITY_CONTROL with zero force), the URDF's
 joint damping and PyBullet's default link damping are set to zero so that inverse dynamics
 matches the simulated arm, and torques are set every step (TORQUE_CONTROL lasts one step).
+
+The controllers' view of the arm — tool pose, Jacobian, mass matrix, bias torque — comes
+from a compiled serial-chain model (:mod:`~..control.chain`) built from the kinematics and
+inertias PyBullet loaded, not from PyBullet's own queries: one call of about a microsecond
+for what three queries did in over a hundred. The tests hold the model to those queries.
 Lengths in m, angles in rad, torques in N·m.
 """
 

@@ -198,15 +198,9 @@ class Geophone:
             self.body, -1, torque.tolist(), pybullet.WORLD_FRAME, physicsClientId=self.client
         )
 
-    def dock_force(self) -> Vector:
-        """Return the force (N, world axes) the docking constraint transmits, as a wrist
-        force sensor reads it: −m g along z while the geophone hangs free."""
-        if self._dock is None:
-            return np.zeros(3)
-        return np.array(pybullet.getConstraintState(self._dock, physicsClientId=self.client)[:3])
-
     def dock_force_z(self) -> float:
-        """Return the vertical part of :meth:`dock_force`, N."""
+        """Return the vertical force (N, world z) the docking constraint transmits, as a
+        wrist force sensor reads it: −m g while the geophone hangs free; 0 undocked."""
         if self._dock is None:
             return 0.0
         return pybullet.getConstraintState(self._dock, physicsClientId=self.client)[2]

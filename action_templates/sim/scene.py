@@ -171,10 +171,6 @@ class DeploymentScene:
         self.world.step()
         self.time_s += self.world.timestep_s
 
-    def docking_force(self, name: str) -> Vector:
-        """Return the force the docking interface transmits from geophone ``name``, N."""
-        return self.geophones[name].dock_force()
-
     # -- deployed geophones out of the loop ---------------------------------------------------
     def freeze(self, name: str) -> None:
         """Take a deployed, settled geophone out of the dynamic simulation: its body static
