@@ -4,9 +4,11 @@ the same scene, and the real-time factor of one insertion.
     python benchmarks/insertion.py [--steps N] [--rounds R]
 
 Like for like: every timing starts from the same saved simulator state (the arm holding the
-geophone with its tip in the soil), and the three — state_space, impedance_ff, bare — are
-interleaved over ``R`` rounds of N / R steps, so drift of the machine's speed falls on all
-of them. Prints ratios measured in this one run; nothing is asserted.
+geophone with its tip in the soil), and the four — state_space, impedance_ff, the floor,
+bare — are interleaved over ``R`` rounds of N / R steps, so drift of the machine's speed
+falls on all of them. The floor is the PyBullet calls a step must make from Python, with
+nothing computed: what no Python loop can go below. Prints ratios measured in this one run;
+nothing is asserted.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import argparse
 import time
 
 import numpy as np
+import pybullet
 
 from action_templates.control.factory import make_controller
 from action_templates.control.state import CartesianTarget
@@ -22,6 +25,37 @@ from action_templates.experiment.insertion import InsertionSettings, bench_robot
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from action_templates.robot.frames import DOWN, NOMINAL_TIP
 from action_templates.soil.parameters import resolve_soil
+
+
+def _floor_calls(robot):
+    """Return a loop making the PyBullet calls a control step with the soil plant makes —
+    joint states, the dock's force, the geophone's pose and velocity, the soil's force and
+    torque, the joint torques, the step — with fixed arguments and nothing computed."""
+    arm = robot.scene.arm
+    geophone = robot.scene.geophones["g1"]
+    client, body, joints, dock = arm.client, arm.body, arm.joints, geophone._dock
+    zero3, torques = [0.0, 0.0, 0.0], [0.0] * arm.dof
+
+    def loop(steps: int) -> None:
+        for _ in range(steps):
+            pybullet.getJointStates(body, joints, physicsClientId=client)
+            pybullet.getConstraintState(dock, physicsClientId=client)
+            position, _ = pybullet.getBasePositionAndOrientation(
+                geophone.body, physicsClientId=client
+            )
+            pybullet.getBaseVelocity(geophone.body, physicsClientId=client)
+            pybullet.applyExternalForce(
+                geophone.body, -1, zero3, position, pybullet.WORLD_FRAME, physicsClientId=client
+            )
+            pybullet.applyExternalTorque(
+                geophone.body, -1, zero3, pybullet.WORLD_FRAME, physicsClientId=client
+            )
+            pybullet.setJointMotorControlArray(
+                body, joints, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=client
+            )
+            pybullet.stepSimulation(physicsClientId=client)
+
+    return loop
 
 
 def main() -> None:
@@ -52,7 +86,17 @@ def main() -> None:
         per_round = max(1, args.steps // args.rounds)
         duration = per_round * robot.scene.timestep_s
         names = ("state_space", "impedance_ff")
-        totals = dict.fromkeys([*names, "bare"], 0.0)
+        # Each controller's first step loads its compiled kernels (from numba's cache on disk,
+        # or compiles them on a fresh install): timed apart, then left out.
+        first = {}
+        for name in names:
+            world.restore_state(saved)
+            controller = make_controller(name, q0, law, float(start[2]))
+            began = time.perf_counter()
+            robot.follow(controller, lambda t: target, robot.scene.timestep_s)
+            first[name] = time.perf_counter() - began
+        totals = dict.fromkeys([*names, "floor", "bare"], 0.0)
+        floor = _floor_calls(robot)
         for _ in range(args.rounds):
             for name in names:
                 world.restore_state(saved)
@@ -62,20 +106,25 @@ def main() -> None:
                 totals[name] += time.perf_counter() - began
             world.restore_state(saved)
             began = time.perf_counter()
+            floor(per_round)
+            totals["floor"] += time.perf_counter() - began
+            world.restore_state(saved)
+            began = time.perf_counter()
             for _ in range(per_round):
                 world.step()
             totals["bare"] += time.perf_counter() - began
         steps = per_round * args.rounds
-        results = {name: totals[name] / steps for name in names}
+        results = {name: totals[name] / steps for name in (*names, "floor")}
         bare = totals["bare"] / steps
     finally:
         robot.close()
 
+    for name, seconds in first.items():
+        print(f"{name:>13} first step (its kernels loaded or compiled): {seconds * 1e3:8.1f} ms")
     print(f"bare stepSimulation (arm + docked geophone): {bare * 1e6:8.1f} µs")
     for name, step in results.items():
-        print(
-            f"{name:>13} control step incl. plant: {step * 1e6:8.1f} µs = {step / bare:6.1f} × bare"
-        )
+        label = "the PyBullet calls alone" if name == "floor" else "control step incl. plant"
+        print(f"{name:>13} {label:>24}: {step * 1e6:8.1f} µs = {step / bare:6.2f} × bare")
     began = time.perf_counter()
     result = run_insertion("impedance_ff", truth, law, InsertionSettings())
     wall = time.perf_counter() - began

@@ -7,8 +7,8 @@ controller reads each step, all in the world frame, packed in one array
 * the pose of a tool point fixed in the last link (m, quaternion x, y, z, w);
 * its 6 × n Jacobian, linear rows over angular rows: column j is [z_j × (p − o_j); z_j] for
   joint axis z_j through o_j (m/rad, 1);
-* the joint-space inertia M(q) = Σ_i (m_i J_v,iᵀ J_v,i + J_ω,iᵀ I_i J_ω,i) over the links'
-  centre-of-mass Jacobians (kg·m²);
+* the joint-space inertia M(q) by the composite-rigid-body algorithm (Featherstone 2008,
+  §6.2, in world coordinates) (kg·m²);
 * the bias torque C(q, q̇) q̇ + g(q) by recursive Newton–Euler with q̈ = 0, gravity entering
   as an upward acceleration of the base (Craig, *Introduction to Robotics*, 3rd ed., §6.5;
   Featherstone, *Rigid Body Dynamics Algorithms*, 2008, §5.3), plus the weight of a payload
@@ -181,18 +181,26 @@ def chain_terms(
     axes = np.empty((n, 3))  # world frame
     coms = np.empty((n, 3))
     inertias = np.empty((n, 3, 3))
+    turned = np.empty((3, 3))
     for j in range(n):
         rotation = rotations[j]
         axes[j, 0], axes[j, 1], axes[j, 2] = _apply(rotation, _row(axis, j))
         coms[j, 0], coms[j, 1], coms[j, 2] = _add(_row(origins, j), _apply(rotation, _row(com, j)))
-        local = inertia[j]
-        for r in range(3):  # R I Rᵀ
+        local = inertia[j]  # I Rᵀ, then R (I Rᵀ)
+        for a in range(3):
             for k in range(3):
-                total = 0.0
-                for a in range(3):
-                    for b in range(3):
-                        total += rotation[r, a] * local[a, b] * rotation[k, b]
-                inertias[j, r, k] = total
+                turned[a, k] = (
+                    local[a, 0] * rotation[k, 0]
+                    + local[a, 1] * rotation[k, 1]
+                    + local[a, 2] * rotation[k, 2]
+                )
+        for r in range(3):
+            for k in range(3):
+                inertias[j, r, k] = (
+                    rotation[r, 0] * turned[0, k]
+                    + rotation[r, 1] * turned[1, k]
+                    + rotation[r, 2] * turned[2, k]
+                )
 
     last = n - 1
     point = _add(_row(origins, last), _apply(rotations[last], _vec(tool_point)))
@@ -208,25 +216,36 @@ def chain_terms(
             twist[r] += v[r] * dq[j]
             twist[3 + r] += z[r] * dq[j]
 
-    # M = Σ_i m_i J_v,iᵀ J_v,i + J_ω,iᵀ I_i J_ω,i over the links' centre-of-mass Jacobians.
+    # M by composite rigid bodies: links j..n−1 as one body (mass, centre, inertia about it);
+    # a unit q̈_b moves composite b about joint b's axis, which takes the force
+    # f = m_c z_b × (c_c − o_b) and the moment I_c z_b about c_c; M_ab = z_a · (moment
+    # about o_a) for a ≤ b.
     mass_matrix = packed[at_mass:size].reshape(n, n)
-    mass_matrix[:] = 0.0
-    lever = np.empty((n, 3))
-    spun = np.empty((n, 3))
-    for i in range(n):
-        c_i = _row(coms, i)
-        for a in range(i + 1):
-            z = _row(axes, a)
-            lever[a, 0], lever[a, 1], lever[a, 2] = _cross(z, _sub(c_i, _row(origins, a)))
-            spun[a, 0], spun[a, 1], spun[a, 2] = _apply(inertias[i], z)
-        for a in range(i + 1):
-            for b in range(a + 1):
-                mass_matrix[a, b] += mass[i] * _dot(_row(lever, a), _row(lever, b)) + _dot(
-                    _row(axes, a), _row(spun, b)
-                )
-    for a in range(n):
-        for b in range(a):
-            mass_matrix[b, a] = mass_matrix[a, b]
+    body_mass = 0.0
+    body_centre = (0.0, 0.0, 0.0)
+    body_inertia = np.zeros((3, 3))
+    for b in range(n - 1, -1, -1):
+        total = body_mass + mass[b]
+        link_centre = _row(coms, b)
+        centre = _scale(
+            1.0 / total, _add(_scale(body_mass, body_centre), _scale(mass[b], link_centre))
+        )
+        # Parallel axes: the link's and the old composite's inertia about the new centre.
+        d = _sub(link_centre, centre)
+        e = _sub(body_centre, centre)
+        dd, ee = _dot(d, d), _dot(e, e)
+        for r in range(3):
+            for k in range(3):
+                shift = mass[b] * ((dd if r == k else 0.0) - d[r] * d[k])
+                shift += body_mass * ((ee if r == k else 0.0) - e[r] * e[k])
+                body_inertia[r, k] += inertias[b, r, k] + shift
+        body_mass, body_centre = total, centre
+        z_b = _row(axes, b)
+        force = _scale(body_mass, _cross(z_b, _sub(body_centre, _row(origins, b))))
+        moment = _apply(body_inertia, z_b)
+        for a in range(b + 1):
+            about = _add(moment, _cross(_sub(body_centre, _row(origins, a)), force))
+            mass_matrix[a, b] = mass_matrix[b, a] = _dot(_row(axes, a), about)
 
     # Newton–Euler with q̈ = 0, outward: each link's angular velocity and acceleration and
     # its joint origin's acceleration; the base accelerates up (gravity on every link).

@@ -27,6 +27,33 @@ Vector = NDArray[np.float64]
 
 #: Below this ratio of the mobility's smallest to largest pivot the arm counts as singular.
 SINGULAR_RCOND = 1e-6
+#: Λ(q), M⁻¹ Jᵀ and the damping design are kept until a joint has moved this far from where
+#: they were computed, rad: Λ changes by about 0.1 % over it. An insertion at 38 mm/s
+#: computes them every 10–20 ms, a free-space move at 0.1 m/s every few steps.
+REDESIGN_RAD = 1e-3
+
+
+class TaskInertia:
+    """Λ, M⁻¹ Jᵀ, the damping D and its modes, of the joint angles they were computed at
+    (NaN: not yet): arrays the compiled controllers refresh in place."""
+
+    def __init__(self, dof: int, task: int = 6) -> None:
+        self.design_q = np.full(dof, np.nan)
+        self.mobility_t = np.zeros((dof, task))
+        self.inertia = np.zeros((task, task))
+        self.damping = np.zeros((task, task))
+        self.modes = np.eye(task)
+
+    def reset(self) -> None:
+        """Forget the design: the next step computes it afresh."""
+        self.design_q[:] = np.nan
+        self.modes[:] = np.eye(self.modes.shape[0])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def needs_redesign(q: Vector, design_q: Vector) -> bool:
+    """Return whether no design exists yet or a joint has moved over ``REDESIGN_RAD``."""
+    return not np.all(np.abs(q - design_q) <= REDESIGN_RAD)  # NaN: never designed
 
 
 @numba.njit(cache=True, error_model="numpy")

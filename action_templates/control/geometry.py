@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 Vector = NDArray[np.float64]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def cross(a: Vector, b: Vector) -> Vector:
     """Return the cross product of two 3-vectors (numpy's general ``cross`` is ~20× slower)."""
     return np.array(
@@ -23,7 +23,7 @@ def cross(a: Vector, b: Vector) -> Vector:
     )
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def quat_multiply(a: Vector, b: Vector) -> Vector:
     """Return the Hamilton product a ⊗ b."""
     ax, ay, az, aw = a
@@ -38,13 +38,13 @@ def quat_multiply(a: Vector, b: Vector) -> Vector:
     )
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def quat_conjugate(q: Vector) -> Vector:
     """Return the inverse of a unit quaternion."""
     return np.array([-q[0], -q[1], -q[2], q[3]])
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def quat_to_matrix(q: Vector) -> Vector:
     """Return the rotation matrix of a unit quaternion."""
     x, y, z, w = q
@@ -95,9 +95,14 @@ def orientation_error(current: Vector, desired: Vector) -> Vector:
     η ≥ 0, the error is 2 R_d ε: the rotation that takes the desired frame to the current one.
     """
     mutual = quat_multiply(quat_conjugate(desired), current)
-    if mutual[3] < 0:
-        mutual = -mutual
-    return 2.0 * quat_to_matrix(desired) @ mutual[:3]
+    sign = -2.0 if mutual[3] < 0 else 2.0
+    rotation = quat_to_matrix(desired)
+    error = np.empty(3)
+    for r in range(3):
+        error[r] = sign * (
+            rotation[r, 0] * mutual[0] + rotation[r, 1] * mutual[1] + rotation[r, 2] * mutual[2]
+        )
+    return error
 
 
 def yaw_quaternion(yaw: float) -> Vector:

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import damping_from_factor, operational_inertia
+from .damping import TaskInertia, damping_from_factor, needs_redesign, operational_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .geometry import orientation_error
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -100,6 +100,10 @@ def impedance_torque(
     target_acceleration: Vector,
     stiffness: Vector,
     damping_ratio: float,
+    design_q: Vector,
+    mobility_t: Vector,
+    inertia: Vector,
+    damping: Vector,
     modes: Vector,
     posture: Vector,
     nullspace_stiffness: float,
@@ -108,8 +112,9 @@ def impedance_torque(
 ) -> tuple[Vector, float]:
     """Return eq. 1's joint torques and its spring's vertical force (N) for one step
     (module doc) from a packed arm ``state`` (:class:`~.state.RobotState`); ``stiffness`` is
-    K_x's diagonal, ``feed_z`` f_d,3 (N), ``modes`` the damping design's eigenvectors, a
-    warm start kept from step to step."""
+    K_x's diagonal, ``feed_z`` f_d,3 (N); Λ, M⁻¹ Jᵀ, D and D's modes (a warm start for the
+    next design) are refreshed in place when a joint has moved over
+    :data:`~.damping.REDESIGN_RAD` since ``design_q`` (:class:`~.damping.TaskInertia`)."""
     q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(
         state, posture.size
     )
@@ -118,12 +123,18 @@ def impedance_torque(
     error[3:] = orientation_error(orientation, target_orientation)
     velocity_error = twist.copy()
     velocity_error[:3] -= target_velocity
-    mobility_t, inertia, factor, factor_inverse, regular = operational_inertia(
-        jacobian, mass_matrix
-    )
-    if not regular:
-        raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
-    damping = damping_from_factor(np.diag(stiffness), factor, factor_inverse, damping_ratio, modes)
+    if needs_redesign(q, design_q):
+        fresh_mobility_t, fresh_inertia, factor, factor_inverse, regular = operational_inertia(
+            jacobian, mass_matrix
+        )
+        if not regular:
+            raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
+        damping[:] = damping_from_factor(
+            np.diag(stiffness), factor, factor_inverse, damping_ratio, modes
+        )
+        mobility_t[:] = fresh_mobility_t
+        inertia[:] = fresh_inertia
+        design_q[:] = q
     spring = -stiffness * error
     wrench = spring.copy()  # − D (ẋ − ẋ_d) + Λ ẍ_d, and the feed-forward
     for i in range(6):
@@ -155,10 +166,11 @@ class ImpedanceController:
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     feed_forward: SoilFeedForward | AdaptiveFeedForward | None = None
     _stiffness: Vector = field(init=False, repr=False)
-    _modes: Vector = field(default_factory=lambda: np.eye(6), init=False, repr=False)
+    _design: TaskInertia = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._stiffness = self.gains.stiffness
+        self._design = TaskInertia(len(self.posture))
 
     @property
     def name(self) -> str:
@@ -168,7 +180,7 @@ class ImpedanceController:
 
     def reset(self) -> None:
         """Start the feed-forward's estimate again, if it has one."""
-        self._modes[:] = np.eye(6)
+        self._design.reset()
         if self.feed_forward is not None:
             self.feed_forward.reset()
 
@@ -178,7 +190,7 @@ class ImpedanceController:
         feed_z = 0.0
         if self.feed_forward is not None:
             feed_z = self.feed_forward.force_z(target.position[2], state)
-        gains = self.gains
+        gains, design = self.gains, self._design
         torque, spring_z = impedance_torque(
             state.packed,
             target.position,
@@ -187,7 +199,11 @@ class ImpedanceController:
             target.acceleration,
             self._stiffness,
             gains.damping_ratio,
-            self._modes,
+            design.design_q,
+            design.mobility_t,
+            design.inertia,
+            design.damping,
+            design.modes,
             self.posture,
             gains.nullspace_stiffness_nm_rad,
             gains.nullspace_damping_nms_rad,

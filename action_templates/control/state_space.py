@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import operational_inertia
+from .damping import TaskInertia, needs_redesign, operational_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -39,12 +39,17 @@ class StateSpaceController:
     nullspace_damping_nms_rad: float = 2.0
     integral_limit: float = 0.05
     _integral: Vector = field(default_factory=lambda: np.zeros(6), init=False, repr=False)
+    _design: TaskInertia = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._design = TaskInertia(len(self.posture))
 
     name = "state_space"
 
     def reset(self) -> None:
         """Clear the integral of the pose error."""
         self._integral[:] = 0.0
+        self._design.reset()
 
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
@@ -55,6 +60,9 @@ class StateSpaceController:
             target.velocity,
             target.acceleration,
             self._integral,
+            self._design.design_q,
+            self._design.mobility_t,
+            self._design.inertia,
             dt,
             self.integral_limit,
             self.bandwidth_rad_s,
@@ -73,6 +81,9 @@ def state_space_torque(
     target_velocity: Vector,
     target_acceleration: Vector,
     integral: Vector,
+    design_q: Vector,
+    mobility_t: Vector,
+    inertia: Vector,
     dt: float,
     integral_limit: float,
     bandwidth: float,
@@ -82,7 +93,8 @@ def state_space_torque(
 ) -> tuple[Vector, float]:
     """Return the joint torques and the task wrench's vertical force (N) for one step,
     advancing the error's ``integral`` in place (module doc); ``state`` is the packed arm
-    state (:class:`~.state.RobotState`)."""
+    state (:class:`~.state.RobotState`). Λ and M⁻¹ Jᵀ are refreshed in place when a joint
+    has moved over :data:`~.damping.REDESIGN_RAD` since ``design_q``."""
     q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(
         state, posture.size
     )
@@ -93,7 +105,11 @@ def state_space_torque(
     integral[:] = np.minimum(np.maximum(integral + error * dt, -integral_limit), integral_limit)
     acceleration = 3 * w * w * error + w**3 * integral - 3 * w * twist
     acceleration[:3] += target_acceleration + 3 * w * target_velocity
-    mobility_t, inertia, _, _, _ = operational_inertia(jacobian, mass_matrix)
+    if needs_redesign(q, design_q):
+        fresh_mobility_t, fresh_inertia, _, _, _ = operational_inertia(jacobian, mass_matrix)
+        mobility_t[:] = fresh_mobility_t
+        inertia[:] = fresh_inertia
+        design_q[:] = q
     wrench = inertia @ acceleration
     torque = task_torque(
         jacobian,

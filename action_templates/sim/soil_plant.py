@@ -264,10 +264,7 @@ class SoilPlant:
         linear, angular = pybullet.getBaseVelocity(body, physicsClientId=client)
         report = state.report
         soil_reaction(
-            position,
-            orientation,
-            linear,
-            angular,
+            np.array(position + orientation + linear + angular),
             self._constants,
             self._law.depth_m,
             self._law.force_n,
@@ -306,10 +303,7 @@ def _cross(a, b):
 
 @numba.njit(cache=True, error_model="numpy")
 def soil_reaction(
-    position,
-    orientation,
-    linear,
-    angular,
+    motion,
     constants,
     law_depth,
     law_force,
@@ -325,9 +319,12 @@ def soil_reaction(
 ):
     """Compute one step of the soil's action on the spike (module doc) into ``report``.
 
-    Takes the housing's pose (position m, quaternion x, y, z, w) and velocity (m/s, rad/s);
-    updates the soil's ``memory``, the layers' ``gaps`` and which rocks still ``hold``.
+    Takes the housing's ``motion``: position (m), quaternion (x, y, z, w), linear and
+    angular velocity (m/s, rad/s), 13 numbers; updates the soil's ``memory``, the layers'
+    ``gaps`` and which rocks still ``hold``.
     """
+    position, orientation = motion[0:3], motion[3:7]
+    linear, angular = motion[7:10], motion[10:13]
     c = constants
     qx, qy, qz, qw = orientation
     axis = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))

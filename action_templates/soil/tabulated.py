@@ -4,11 +4,23 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from .feme import SPIKE_LENGTH_M
 from .models import ForceModel
+
+Vector = NDArray[np.float64]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def sampled_force(depth_m: float, depth_grid_m: Vector, force_n: Vector) -> float:
+    """Return a sampled force law's value at one depth (N; 0 above the surface, linear
+    between samples, constant past the last), compiled: the 1 kHz loop reads it."""
+    if depth_m <= 0.0:
+        return 0.0
+    return np.interp(depth_m, depth_grid_m, force_n)
 
 
 @dataclass(frozen=True)
@@ -30,9 +42,7 @@ class TabulatedForce:
 
     def force(self, depth_m: float) -> float:
         """Return the force in N at one depth in m (0 above the surface)."""
-        if depth_m <= 0.0:
-            return 0.0
-        return float(np.interp(depth_m, self.depth_m, self.force_n))
+        return sampled_force(depth_m, self.depth_m, self.force_n)
 
     def depth_at(self, force_n: float) -> float:
         """Return the shallowest depth (m) at which the force reaches ``force_n``."""
