@@ -40,6 +40,13 @@ from .state import state_layout
 Vector = NDArray[np.float64]
 
 
+#: Where the chain stands and what it carries, one array: the base's position (m) and
+#: rotation matrix (row-major), the payload's mass (kg) and centre of mass in the last link
+#: (m), gravity along −z (m/s²).
+BASE_POSITION, BASE_ROTATION, PAYLOAD_MASS, PAYLOAD_COM, GRAVITY = 0, 3, 12, 13, 16
+MOUNT_SIZE = 17
+
+
 @dataclass(frozen=True)
 class SerialChain:
     """A chain of n revolute joints (SI units, each link in its own frame).
@@ -152,22 +159,22 @@ def chain_terms(
     com,
     inertia,
     joints,
-    base_position,
-    base_rotation,
+    mount,
     tool_point,
-    payload_mass,
-    payload_com,
-    gravity,
     offset,
 ):
     """Return the packed arm state (:func:`~.state.state_layout`) for joint angles and
     rates ``joints`` (q then q̇): tool position, quaternion, twist, bias torque, Jacobian
     and M(q) (module doc).
 
-    ``base_rotation`` is 3 × 3; ``tool_point`` and ``payload_com`` are in the last link's
-    frame (m), ``payload_mass`` in kg, ``gravity`` the magnitude along −z (m/s²);
-    ``offset`` (m) is subtracted from the tool position (a shift of the observer's frame).
+    ``mount`` holds the base's pose, the payload and gravity (:data:`BASE_POSITION` …);
+    ``tool_point`` is in the last link's frame (m); ``offset`` (m) is subtracted from the
+    tool position (a shift of the observer's frame).
     """
+    base_position = mount[BASE_POSITION : BASE_POSITION + 3]
+    base_rotation = mount[BASE_ROTATION : BASE_ROTATION + 9].reshape(3, 3)
+    payload_mass, gravity = mount[PAYLOAD_MASS], mount[GRAVITY]
+    payload_com = mount[PAYLOAD_COM : PAYLOAD_COM + 3]
     n = joints.size // 2
     q, dq = joints[:n], joints[n:]
     _, _, at_position, at_orientation, at_twist, at_bias, at_jacobian, at_mass, size = state_layout(

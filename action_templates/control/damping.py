@@ -35,19 +35,47 @@ REDESIGN_RAD = 1e-3
 
 class TaskInertia:
     """Λ, M⁻¹ Jᵀ, the damping D and its modes, of the joint angles they were computed at
-    (NaN: not yet): arrays the compiled controllers refresh in place."""
+    (NaN: not yet), in one array the compiled controllers refresh in place
+    (:func:`design_parts`); the attributes are views of it."""
 
-    def __init__(self, dof: int, task: int = 6) -> None:
-        self.design_q = np.full(dof, np.nan)
-        self.mobility_t = np.zeros((dof, task))
-        self.inertia = np.zeros((task, task))
-        self.damping = np.zeros((task, task))
-        self.modes = np.eye(task)
+    def __init__(self, dof: int) -> None:
+        self.workspace = np.zeros(design_size(dof))
+        self.design_q, self.mobility_t, self.inertia, self.damping, self.modes = design_parts(
+            self.workspace, dof
+        )
+        self.reset()
 
     def reset(self) -> None:
         """Forget the design: the next step computes it afresh."""
         self.design_q[:] = np.nan
-        self.modes[:] = np.eye(self.modes.shape[0])
+        self.modes[:] = np.eye(TASK)
+
+
+#: The task space's dimension: position and orientation.
+TASK = 6
+
+
+@numba.njit(cache=True, error_model="numpy")
+def design_size(dof: int) -> int:
+    """Return the length of a :class:`TaskInertia` workspace for ``dof`` joints."""
+    return dof + dof * TASK + 3 * TASK * TASK
+
+
+@numba.njit(cache=True, error_model="numpy")
+def design_parts(workspace: Vector, dof: int) -> tuple[Vector, Vector, Vector, Vector, Vector]:
+    """Return views of a design workspace: joint angles of the design, M⁻¹ Jᵀ (n × 6), Λ,
+    D and D's modes (6 × 6 each)."""
+    mobility = dof
+    inertia = mobility + dof * TASK
+    damping = inertia + TASK * TASK
+    modes = damping + TASK * TASK
+    return (
+        workspace[:mobility],
+        workspace[mobility:inertia].reshape(dof, TASK),
+        workspace[inertia:damping].reshape(TASK, TASK),
+        workspace[damping:modes].reshape(TASK, TASK),
+        workspace[modes : modes + TASK * TASK].reshape(TASK, TASK),
+    )
 
 
 @numba.njit(cache=True, error_model="numpy")

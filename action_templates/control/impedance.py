@@ -30,7 +30,13 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import TaskInertia, damping_from_factor, needs_redesign, operational_inertia
+from .damping import (
+    TaskInertia,
+    damping_from_factor,
+    design_parts,
+    needs_redesign,
+    operational_inertia,
+)
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .geometry import orientation_error
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -52,10 +58,18 @@ class ImpedanceGains:
         if not 0.0 < self.damping_ratio <= 2.0:
             raise ValueError("damping ratio must lie in (0, 2]")
 
-    @property
-    def stiffness(self) -> Vector:
-        """Return the diagonal of K_x (N/m, N·m/rad)."""
-        return np.array([*self.translational_n_m, *self.rotational_nm_rad])
+    def packed(self) -> Vector:
+        """Return K_x's diagonal (N/m, N·m/rad), the damping ratio and the nullspace
+        stiffness and damping, as the compiled controller reads them."""
+        return np.array(
+            [
+                *self.translational_n_m,
+                *self.rotational_nm_rad,
+                self.damping_ratio,
+                self.nullspace_stiffness_nm_rad,
+                self.nullspace_damping_nms_rad,
+            ]
+        )
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -98,26 +112,22 @@ def impedance_torque(
     target_orientation: Vector,
     target_velocity: Vector,
     target_acceleration: Vector,
-    stiffness: Vector,
-    damping_ratio: float,
-    design_q: Vector,
-    mobility_t: Vector,
-    inertia: Vector,
-    damping: Vector,
-    modes: Vector,
+    gains: Vector,
     posture: Vector,
-    nullspace_stiffness: float,
-    nullspace_damping: float,
+    design: Vector,
     feed_z: float,
 ) -> tuple[Vector, float]:
     """Return eq. 1's joint torques and its spring's vertical force (N) for one step
-    (module doc) from a packed arm ``state`` (:class:`~.state.RobotState`); ``stiffness`` is
-    K_x's diagonal, ``feed_z`` f_d,3 (N); Λ, M⁻¹ Jᵀ, D and D's modes (a warm start for the
-    next design) are refreshed in place when a joint has moved over
-    :data:`~.damping.REDESIGN_RAD` since ``design_q`` (:class:`~.damping.TaskInertia`)."""
-    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(
-        state, posture.size
-    )
+    (module doc) from a packed arm ``state`` (:class:`~.state.RobotState`); ``gains`` are
+    K_x's diagonal, the damping ratio and the nullspace stiffness and damping
+    (:meth:`ImpedanceGains.packed`), ``feed_z`` f_d,3 (N). Λ, M⁻¹ Jᵀ, D and D's modes (a
+    warm start for the next design) in ``design`` (:class:`~.damping.TaskInertia`) are
+    refreshed in place when a joint has moved over :data:`~.damping.REDESIGN_RAD`."""
+    dof = posture.size
+    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
+    design_q, mobility_t, inertia, damping, modes = design_parts(design, dof)
+    stiffness, damping_ratio = gains[:6], gains[6]
+    nullspace_stiffness, nullspace_damping = gains[7], gains[8]
     error = np.empty(6)
     error[:3] = position - target_position
     error[3:] = orientation_error(orientation, target_orientation)
@@ -165,11 +175,11 @@ class ImpedanceController:
     posture: Vector
     gains: ImpedanceGains = field(default_factory=ImpedanceGains)
     feed_forward: SoilFeedForward | AdaptiveFeedForward | None = None
-    _stiffness: Vector = field(init=False, repr=False)
+    _gains: Vector = field(init=False, repr=False)
     _design: TaskInertia = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        self._stiffness = self.gains.stiffness
+        self._gains = self.gains.packed()
         self._design = TaskInertia(len(self.posture))
 
     @property
@@ -190,23 +200,15 @@ class ImpedanceController:
         feed_z = 0.0
         if self.feed_forward is not None:
             feed_z = self.feed_forward.force_z(target.position[2], state)
-        gains, design = self.gains, self._design
         torque, spring_z = impedance_torque(
             state.packed,
             target.position,
             target.orientation,
             target.velocity,
             target.acceleration,
-            self._stiffness,
-            gains.damping_ratio,
-            design.design_q,
-            design.mobility_t,
-            design.inertia,
-            design.damping,
-            design.modes,
+            self._gains,
             self.posture,
-            gains.nullspace_stiffness_nm_rad,
-            gains.nullspace_damping_nms_rad,
+            self._design.workspace,
             feed_z,
         )
         return ControlOutput(torque, feed_forward_z=feed_z, spring_z=spring_z)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import TaskInertia, needs_redesign, operational_inertia
+from .damping import TaskInertia, design_parts, needs_redesign, operational_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -60,9 +60,7 @@ class StateSpaceController:
             target.velocity,
             target.acceleration,
             self._integral,
-            self._design.design_q,
-            self._design.mobility_t,
-            self._design.inertia,
+            self._design.workspace,
             dt,
             self.integral_limit,
             self.bandwidth_rad_s,
@@ -81,9 +79,7 @@ def state_space_torque(
     target_velocity: Vector,
     target_acceleration: Vector,
     integral: Vector,
-    design_q: Vector,
-    mobility_t: Vector,
-    inertia: Vector,
+    design: Vector,
     dt: float,
     integral_limit: float,
     bandwidth: float,
@@ -94,10 +90,11 @@ def state_space_torque(
     """Return the joint torques and the task wrench's vertical force (N) for one step,
     advancing the error's ``integral`` in place (module doc); ``state`` is the packed arm
     state (:class:`~.state.RobotState`). Λ and M⁻¹ Jᵀ are refreshed in place when a joint
-    has moved over :data:`~.damping.REDESIGN_RAD` since ``design_q``."""
-    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(
-        state, posture.size
-    )
+    has moved over :data:`~.damping.REDESIGN_RAD` (``design``, a
+    :class:`~.damping.TaskInertia` workspace)."""
+    dof = posture.size
+    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
+    design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
     w = bandwidth
     error = np.empty(6)
     error[:3] = target_position - position

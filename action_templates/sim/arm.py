@@ -17,7 +17,16 @@ import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
-from ..control.chain import SerialChain, chain_terms
+from ..control.chain import (
+    BASE_POSITION,
+    BASE_ROTATION,
+    GRAVITY,
+    MOUNT_SIZE,
+    PAYLOAD_COM,
+    PAYLOAD_MASS,
+    SerialChain,
+    chain_terms,
+)
 from ..control.geometry import orientation_error
 from ..control.state import RobotState
 
@@ -70,12 +79,12 @@ class Arm:
             model.com,
             model.inertia,
         )
-        self._base_position, self._base_rotation = self._read_base_pose()
-        self.payload_mass_kg = 0.0
-        self.payload_com_link_m = np.zeros(3)
-        self.gravity_m_s2 = -float(
+        #: The base's pose, the payload and gravity as the chain reads them.
+        self._mount = np.zeros(MOUNT_SIZE)
+        self._mount[GRAVITY] = -float(
             pybullet.getPhysicsEngineParameters(physicsClientId=client)["gravityAccelerationZ"]
         )
+        self._read_base_pose()
 
     def _serial_chain(self) -> SerialChain:
         """Return the arm's kinematics and inertias as PyBullet holds them.
@@ -103,18 +112,29 @@ class Arm:
             frames[j] = (principal, com[j])
         return SerialChain(joint_rotation, joint_position, axis, mass, com, inertia)
 
-    def _read_base_pose(self) -> tuple[Vector, Vector]:
+    def _read_base_pose(self) -> None:
         position, orientation = pybullet.getBasePositionAndOrientation(
             self.body, physicsClientId=self.client
         )
-        return np.array(position), _matrix(orientation)
+        self._mount[BASE_POSITION : BASE_POSITION + 3] = position
+        self._mount[BASE_ROTATION : BASE_ROTATION + 9] = _matrix(orientation).ravel()
+
+    @property
+    def gravity_m_s2(self) -> float:
+        """Return the world's gravity, m/s² (along −z)."""
+        return float(self._mount[GRAVITY])
+
+    @property
+    def payload_mass_kg(self) -> float:
+        """Return the declared payload's mass, kg."""
+        return float(self._mount[PAYLOAD_MASS])
 
     def set_base_pose(self, position: Vector, orientation: Vector) -> None:
         """Put the arm's base at a world position (m) and quaternion (x, y, z, w)."""
         pybullet.resetBasePositionAndOrientation(
             self.body, list(position), list(orientation), physicsClientId=self.client
         )
-        self._base_position, self._base_rotation = self._read_base_pose()
+        self._read_base_pose()
 
     def state(
         self,
@@ -128,12 +148,8 @@ class Arm:
         packed = chain_terms(
             *self._chain,
             joints,
-            self._base_position,
-            self._base_rotation,
+            self._mount,
             point_link,
-            self.payload_mass_kg,
-            self.payload_com_link_m,
-            self.gravity_m_s2,
             offset,
         )
         return RobotState(packed, self.dof, tool_force_z)
@@ -213,8 +229,8 @@ class Arm:
 
     def set_payload(self, mass_kg: float, com_link_m: Vector) -> None:
         """Declare a tool of ``mass_kg`` with its centre of mass in link 7's frame (m)."""
-        self.payload_mass_kg = float(mass_kg)
-        self.payload_com_link_m = np.asarray(com_link_m, dtype=float)
+        self._mount[PAYLOAD_MASS] = mass_kg
+        self._mount[PAYLOAD_COM : PAYLOAD_COM + 3] = com_link_m
 
     def robot_state(
         self,
