@@ -117,11 +117,11 @@ def _apply(matrix, v):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _link_frames(chain_rotation, chain_position, axis, q, base_position, base_rotation):
-    """Return each link's world rotation (n × 3 × 3) and origin (n × 3)."""
+def _link_frames(
+    chain_rotation, chain_position, axis, q, base_position, base_rotation, rotations, origins
+):
+    """Write each link's world rotation (n × 3 × 3) and origin (n × 3)."""
     n = q.size
-    rotations = np.empty((n, 3, 3))
-    origins = np.empty((n, 3))
     previous = base_rotation
     origin = _vec(base_position)
     for j in range(n):
@@ -147,7 +147,6 @@ def _link_frames(chain_rotation, chain_position, axis, q, base_position, base_ro
             for k in range(3):
                 rotations[j, r, k] = f0 * g[0][k] + f1 * g[1][k] + f2 * g[2][k]
         previous = rotations[j]
-    return rotations, origins
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -182,13 +181,22 @@ def chain_terms(
     )
     packed = np.empty(size)
     packed[: 2 * n] = joints
-    rotations, origins = _link_frames(
-        chain_rotation, chain_position, axis, q, base_position, base_rotation
+    # One allocation for the working arrays (world frame): link rotations, origins, axes,
+    # centres of mass, inertias, angular velocities and accelerations, joint accelerations.
+    work = np.empty(n * 36 + 18)
+    rotations = work[: 9 * n].reshape(n, 3, 3)
+    origins = work[9 * n : 12 * n].reshape(n, 3)
+    axes = work[12 * n : 15 * n].reshape(n, 3)
+    coms = work[15 * n : 18 * n].reshape(n, 3)
+    inertias = work[18 * n : 27 * n].reshape(n, 3, 3)
+    omega = work[27 * n : 30 * n].reshape(n, 3)
+    alpha = work[30 * n : 33 * n].reshape(n, 3)
+    accel = work[33 * n : 36 * n].reshape(n, 3)
+    turned = work[36 * n : 36 * n + 9].reshape(3, 3)
+    body_inertia = work[36 * n + 9 : 36 * n + 18].reshape(3, 3)
+    _link_frames(
+        chain_rotation, chain_position, axis, q, base_position, base_rotation, rotations, origins
     )
-    axes = np.empty((n, 3))  # world frame
-    coms = np.empty((n, 3))
-    inertias = np.empty((n, 3, 3))
-    turned = np.empty((3, 3))
     for j in range(n):
         rotation = rotations[j]
         axes[j, 0], axes[j, 1], axes[j, 2] = _apply(rotation, _row(axis, j))
@@ -230,7 +238,7 @@ def chain_terms(
     mass_matrix = packed[at_mass:size].reshape(n, n)
     body_mass = 0.0
     body_centre = (0.0, 0.0, 0.0)
-    body_inertia = np.zeros((3, 3))
+    body_inertia[:] = 0.0
     for b in range(n - 1, -1, -1):
         total = body_mass + mass[b]
         link_centre = _row(coms, b)
@@ -256,9 +264,6 @@ def chain_terms(
 
     # Newton–Euler with q̈ = 0, outward: each link's angular velocity and acceleration and
     # its joint origin's acceleration; the base accelerates up (gravity on every link).
-    omega = np.empty((n, 3))
-    alpha = np.empty((n, 3))
-    accel = np.empty((n, 3))
     w = (0.0, 0.0, 0.0)
     dw = (0.0, 0.0, 0.0)
     acc = (0.0, 0.0, gravity)

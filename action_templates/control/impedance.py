@@ -89,17 +89,20 @@ def task_torque(
     the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ (``mobility_t`` is
     M⁻¹ Jᵀ): Nᵀ h = h − Jᵀ Λ (M⁻¹ Jᵀ)ᵀ h."""
     n, dof = jacobian.shape
-    hold = nullspace_stiffness * (posture - q) - nullspace_damping * dq
+    torque = np.empty(dof)  # h, then + τ_bias + Jᵀ (f − Λ (M⁻¹ Jᵀ)ᵀ h)
+    for k in range(dof):
+        torque[k] = nullspace_stiffness * (posture[k] - q[k]) - nullspace_damping * dq[k]
     seen = np.zeros(n)  # (M⁻¹ Jᵀ)ᵀ h
     for i in range(n):
         for k in range(dof):
-            seen[i] += mobility_t[k, i] * hold[k]
-    net = wrench.copy()  # f − Λ (M⁻¹ Jᵀ)ᵀ h
+            seen[i] += mobility_t[k, i] * torque[k]
+    net = np.empty(n)
     for i in range(n):
+        net[i] = wrench[i]
         for j in range(n):
             net[i] -= inertia[i, j] * seen[j]
-    torque = hold + bias_torque
     for k in range(dof):
+        torque[k] += bias_torque[k]
         for i in range(n):
             torque[k] += jacobian[i, k] * net[i]
     return torque
@@ -128,11 +131,13 @@ def impedance_torque(
     design_q, mobility_t, inertia, damping, modes = design_parts(design, dof)
     stiffness, damping_ratio = gains[:6], gains[6]
     nullspace_stiffness, nullspace_damping = gains[7], gains[8]
-    error = np.empty(6)
-    error[:3] = position - target_position
-    error[3:] = orientation_error(orientation, target_orientation)
-    velocity_error = twist.copy()
-    velocity_error[:3] -= target_velocity
+    turn = orientation_error(orientation, target_orientation)
+    spring = np.empty(6)  # −K e
+    velocity_error = np.empty(6)
+    for i in range(6):
+        error = position[i] - target_position[i] if i < 3 else turn[i - 3]
+        spring[i] = -stiffness[i] * error
+        velocity_error[i] = twist[i] - target_velocity[i] if i < 3 else twist[i]
     if needs_redesign(q, design_q):
         fresh_mobility_t, fresh_inertia, factor, factor_inverse, regular = operational_inertia(
             jacobian, mass_matrix
@@ -145,7 +150,6 @@ def impedance_torque(
         mobility_t[:] = fresh_mobility_t
         inertia[:] = fresh_inertia
         design_q[:] = q
-    spring = -stiffness * error
     wrench = spring.copy()  # − D (ẋ − ẋ_d) + Λ ẍ_d, and the feed-forward
     for i in range(6):
         for j in range(6):

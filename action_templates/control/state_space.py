@@ -96,18 +96,23 @@ def state_space_torque(
     q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
     design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
     w = bandwidth
-    error = np.empty(6)
-    error[:3] = target_position - position
-    error[3:] = -orientation_error(orientation, target_orientation)
-    integral[:] = np.minimum(np.maximum(integral + error * dt, -integral_limit), integral_limit)
-    acceleration = 3 * w * w * error + w**3 * integral - 3 * w * twist
-    acceleration[:3] += target_acceleration + 3 * w * target_velocity
+    turn = orientation_error(orientation, target_orientation)
+    acceleration = np.empty(6)
+    for i in range(6):
+        error = target_position[i] - position[i] if i < 3 else -turn[i - 3]
+        integral[i] = min(max(integral[i] + error * dt, -integral_limit), integral_limit)
+        acceleration[i] = 3 * w * w * error + w**3 * integral[i] - 3 * w * twist[i]
+        if i < 3:
+            acceleration[i] += target_acceleration[i] + 3 * w * target_velocity[i]
     if needs_redesign(q, design_q):
         fresh_mobility_t, fresh_inertia, _, _, _ = operational_inertia(jacobian, mass_matrix)
         mobility_t[:] = fresh_mobility_t
         inertia[:] = fresh_inertia
         design_q[:] = q
-    wrench = inertia @ acceleration
+    wrench = np.zeros(6)
+    for i in range(6):
+        for j in range(6):
+            wrench[i] += inertia[i, j] * acceleration[j]
     torque = task_torque(
         jacobian,
         bias_torque,
