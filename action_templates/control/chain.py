@@ -69,6 +69,25 @@ class SerialChain:
         """Return the number of joints."""
         return int(self.mass.size)
 
+    def packed(self) -> Vector:
+        """Return the chain as :func:`chain_terms` reads it: a row per joint (its fixed
+        rotation row-major, position, axis, mass, centre of mass, inertia row-major)."""
+        n = self.dof
+        return np.hstack(
+            [
+                self.joint_rotation.reshape(n, 9),
+                self.joint_position,
+                self.axis,
+                self.mass.reshape(n, 1),
+                self.com,
+                self.inertia.reshape(n, 9),
+            ]
+        )
+
+
+#: The columns of :meth:`SerialChain.packed`.
+ROTATION, POSITION, AXIS, MASS, COM, INERTIA = 0, 9, 12, 15, 16, 19
+
 
 # 3-vectors as tuples of floats inside the kernel: no arrays allocated per joint.
 @numba.njit(cache=True, error_model="numpy", inline="always")
@@ -102,6 +121,11 @@ def _row(array, i):
 
 
 @numba.njit(cache=True, error_model="numpy", inline="always")
+def _at(array, i, column):
+    return (array[i, column], array[i, column + 1], array[i, column + 2])
+
+
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def _vec(array):
     return (array[0], array[1], array[2])
 
@@ -117,18 +141,16 @@ def _apply(matrix, v):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _link_frames(
-    chain_rotation, chain_position, axis, q, base_position, base_rotation, rotations, origins
-):
+def _link_frames(model, q, base_position, base_rotation, rotations, origins):
     """Write each link's world rotation (n × 3 × 3) and origin (n × 3)."""
     n = q.size
     previous = base_rotation
     origin = _vec(base_position)
     for j in range(n):
-        origin = _add(origin, _apply(previous, _row(chain_position, j)))
+        origin = _add(origin, _apply(previous, _at(model, j, POSITION)))
         origins[j, 0], origins[j, 1], origins[j, 2] = origin
         # Rodrigues: G = c I + s [a]× + (1 − c) a aᵀ about the unit axis a.
-        ax, ay, az = axis[j, 0], axis[j, 1], axis[j, 2]
+        ax, ay, az = _at(model, j, AXIS)
         c, s = math.cos(q[j]), math.sin(q[j])
         t = 1.0 - c
         g = (
@@ -136,7 +158,7 @@ def _link_frames(
             (t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax),
             (t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az),
         )
-        fixed = chain_rotation[j]
+        fixed = model[j, ROTATION : ROTATION + 9].reshape(3, 3)
         for r in range(3):  # R_j = R_{j−1} X_j G
             f0 = previous[r, 0] * fixed[0, 0] + previous[r, 1] * fixed[1, 0]
             f0 += previous[r, 2] * fixed[2, 0]
@@ -151,12 +173,7 @@ def _link_frames(
 
 @numba.njit(cache=True, error_model="numpy")
 def chain_terms(
-    chain_rotation,
-    chain_position,
-    axis,
-    mass,
-    com,
-    inertia,
+    model,
     joints,
     mount,
     tool_point,
@@ -194,14 +211,14 @@ def chain_terms(
     accel = work[33 * n : 36 * n].reshape(n, 3)
     turned = work[36 * n : 36 * n + 9].reshape(3, 3)
     body_inertia = work[36 * n + 9 : 36 * n + 18].reshape(3, 3)
-    _link_frames(
-        chain_rotation, chain_position, axis, q, base_position, base_rotation, rotations, origins
-    )
+    _link_frames(model, q, base_position, base_rotation, rotations, origins)
     for j in range(n):
         rotation = rotations[j]
-        axes[j, 0], axes[j, 1], axes[j, 2] = _apply(rotation, _row(axis, j))
-        coms[j, 0], coms[j, 1], coms[j, 2] = _add(_row(origins, j), _apply(rotation, _row(com, j)))
-        local = inertia[j]  # I Rᵀ, then R (I Rᵀ)
+        axes[j, 0], axes[j, 1], axes[j, 2] = _apply(rotation, _at(model, j, AXIS))
+        coms[j, 0], coms[j, 1], coms[j, 2] = _add(
+            _row(origins, j), _apply(rotation, _at(model, j, COM))
+        )
+        local = model[j, INERTIA : INERTIA + 9].reshape(3, 3)  # I Rᵀ, then R (I Rᵀ)
         for a in range(3):
             for k in range(3):
                 turned[a, k] = (
@@ -240,10 +257,10 @@ def chain_terms(
     body_centre = (0.0, 0.0, 0.0)
     body_inertia[:] = 0.0
     for b in range(n - 1, -1, -1):
-        total = body_mass + mass[b]
+        total = body_mass + model[b, MASS]
         link_centre = _row(coms, b)
         centre = _scale(
-            1.0 / total, _add(_scale(body_mass, body_centre), _scale(mass[b], link_centre))
+            1.0 / total, _add(_scale(body_mass, body_centre), _scale(model[b, MASS], link_centre))
         )
         # Parallel axes: the link's and the old composite's inertia about the new centre.
         d = _sub(link_centre, centre)
@@ -251,7 +268,7 @@ def chain_terms(
         dd, ee = _dot(d, d), _dot(e, e)
         for r in range(3):
             for k in range(3):
-                shift = mass[b] * ((dd if r == k else 0.0) - d[r] * d[k])
+                shift = model[b, MASS] * ((dd if r == k else 0.0) - d[r] * d[k])
                 shift += body_mass * ((ee if r == k else 0.0) - e[r] * e[k])
                 body_inertia[r, k] += inertias[b, r, k] + shift
         body_mass, body_centre = total, centre
@@ -287,7 +304,7 @@ def chain_terms(
         r_c = _sub(_row(coms, j), o_j)
         w, dw = _row(omega, j), _row(alpha, j)
         a_c = _add(_row(accel, j), _add(_cross(dw, r_c), _cross(w, _cross(w, r_c))))
-        force = _scale(mass[j], a_c)
+        force = _scale(model[j, MASS], a_c)
         moment = _add(
             _apply(inertias[j], dw), _cross(w, _apply(inertias[j], w))
         )  # about the centre of mass

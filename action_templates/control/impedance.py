@@ -215,4 +215,4 @@ class ImpedanceController:
             self._design.workspace,
             feed_z,
         )
-        return ControlOutput(torque, feed_forward_z=feed_z, spring_z=spring_z)
+        return ControlOutput(torque, feed_z, spring_z)

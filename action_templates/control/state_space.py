@@ -68,7 +68,7 @@ class StateSpaceController:
             self.nullspace_stiffness_nm_rad,
             self.nullspace_damping_nms_rad,
         )
-        return ControlOutput(torque, spring_z=spring_z)
+        return ControlOutput(torque, 0.0, spring_z)
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -70,15 +70,7 @@ class Arm:
             pybullet.getMatrixFromQuaternion(info[4], physicsClientId=client)
         ).reshape(3, 3)
         self.model = self._serial_chain()
-        model = self.model
-        self._chain = (
-            model.joint_rotation,
-            model.joint_position,
-            model.axis,
-            model.mass,
-            model.com,
-            model.inertia,
-        )
+        self._chain = self.model.packed()
         #: The base's pose, the payload and gravity as the chain reads them.
         self._mount = np.zeros(MOUNT_SIZE)
         self._mount[GRAVITY] = -float(
@@ -146,7 +138,7 @@ class Arm:
         """Return the controller's view of the arm at joint angles and rates ``joints``
         (q then q̇) for a point in link 7's frame (:func:`~..control.chain.chain_terms`)."""
         packed = chain_terms(
-            *self._chain,
+            self._chain,
             joints,
             self._mount,
             point_link,

@@ -99,13 +99,23 @@ LAYERS = 24
     SHAPE_LENGTH,
 ) = range(17)
 # The soil's memory: the hole's plastic depth, whether the spike has entered (1.0), the
-# entry point on the surface and the entry axis.
-HOLE, ENTERED, ENTRY_POINT, ENTRY_AXIS = 0, 1, 2, 5
-MEMORY = 8
+# entry point on the surface, the entry axis and each layer's gap.
+HOLE, ENTERED, ENTRY_POINT, ENTRY_AXIS, GAPS = 0, 1, 2, 5, 8  # then each layer's gap
+MEMORY = GAPS + LAYERS
 # Each rock: offset of its centre from the entry point (x, y, depth), radius, give-way force,
-# stiffness, damping.
-ROCK_OFFSET, ROCK_RADIUS, ROCK_GIVE_WAY, ROCK_STIFFNESS, ROCK_DAMPING = 0, 3, 4, 5, 6
-ROCK_FIELDS = 7
+# stiffness, damping, and its centre in the world once the spike has entered.
+ROCK_OFFSET, ROCK_RADIUS, ROCK_GIVE_WAY, ROCK_STIFFNESS, ROCK_DAMPING, ROCK_CENTRE = (
+    0,
+    3,
+    4,
+    5,
+    6,
+    7,
+)
+ROCK_FIELDS = 10
+# The soil layers: depth of each layer's middle (m), its spring (N/m) and Broms' ultimate
+# reaction (N), one row each.
+LAYER_DEPTH, LAYER_STIFFNESS, LAYER_ULTIMATE = 0, 1, 2
 # What the step did: whether it acted (1.0), the force (at the housing's origin) and torque,
 # then the figures a trace records.
 (
@@ -128,8 +138,8 @@ class PlantState:
 
     def __init__(self, rocks: int) -> None:
         self.memory = np.zeros(MEMORY)
-        #: Each layer's gap around the hole's centre line, m.
-        self.gaps_m = np.zeros(LAYERS)
+        #: Each layer's gap around the hole's centre line, m (a view of the memory).
+        self.gaps_m = self.memory[GAPS:]
         #: Which of the truth's rocks still hold (False: slipped away).
         self.rocks_holding = np.ones(rocks, dtype=np.bool_)
         self.report = np.zeros(REPORT)
@@ -230,11 +240,16 @@ class SoilPlant:
         constants[TIP_HALF_ANGLE] = shape.half_angle_rad
         constants[SHAPE_LENGTH] = shape.length_m
         self._constants = constants
-        self._law = truth.law
+        self._law = np.vstack([truth.law.depth_m, truth.law.force_n])
         layer = geometry.spike_length_m / LAYERS
-        self._layer_depths = (np.arange(LAYERS) + 0.5) * layer
-        self._layer_ultimate = truth.strength.ultimate_reaction(self._layer_depths) * layer
-        self._layer_stiffness = cfg.subgrade_gradient_n_m3 * self._layer_depths * layer
+        depths = (np.arange(LAYERS) + 0.5) * layer
+        self._layers = np.vstack(
+            [
+                depths,
+                cfg.subgrade_gradient_n_m3 * depths * layer,
+                truth.strength.ultimate_reaction(depths) * layer,
+            ]
+        )
         rocks = np.zeros((len(truth.rocks), ROCK_FIELDS))
         for i, rock in enumerate(truth.rocks):
             rocks[i, ROCK_OFFSET : ROCK_OFFSET + 3] = rock.centre_m
@@ -243,7 +258,6 @@ class SoilPlant:
             rocks[i, ROCK_STIFFNESS] = rock.stiffness_n_m
             rocks[i, ROCK_DAMPING] = 2 * cfg.damping_ratio * math.sqrt(rock.stiffness_n_m * m)
         self._rocks = rocks
-        self._rock_centres = np.zeros((len(truth.rocks), 3))  # world, fixed at the entry
 
     def surface_at(self, x: float, y: float) -> float:
         """Return the surface's height at a point (m): the site's plane."""
@@ -266,33 +280,25 @@ class SoilPlant:
         soil_reaction(
             np.array(position + orientation + linear + angular),
             self._constants,
-            self._law.depth_m,
-            self._law.force_n,
-            self._layer_depths,
-            self._layer_stiffness,
-            self._layer_ultimate,
+            self._law,
+            self._layers,
             state.memory,
-            state.gaps_m,
             self._rocks,
-            self._rock_centres,
             state.rocks_holding,
             report,
         )
         if report[ACTED]:
+            numbers = report.tolist()
             pybullet.applyExternalForce(
                 body,
                 -1,
-                report[FORCE : FORCE + 3].tolist(),
+                numbers[FORCE : FORCE + 3],
                 position,
                 pybullet.WORLD_FRAME,
                 physicsClientId=client,
             )
             pybullet.applyExternalTorque(
-                body,
-                -1,
-                report[TORQUE : TORQUE + 3].tolist(),
-                pybullet.WORLD_FRAME,
-                physicsClientId=client,
+                body, -1, numbers[TORQUE : TORQUE + 3], pybullet.WORLD_FRAME, physicsClientId=client
             )
 
 
@@ -305,24 +311,24 @@ def _cross(a, b):
 def soil_reaction(
     motion,
     constants,
-    law_depth,
-    law_force,
-    layer_depths,
-    layer_stiffness,
-    layer_ultimate,
+    law,
+    layers,
     memory,
-    gaps,
     rocks,
-    rock_centres,
     holding,
     report,
 ):
     """Compute one step of the soil's action on the spike (module doc) into ``report``.
 
     Takes the housing's ``motion``: position (m), quaternion (x, y, z, w), linear and
-    angular velocity (m/s, rad/s), 13 numbers; updates the soil's ``memory``, the layers'
-    ``gaps`` and which rocks still ``hold``.
+    angular velocity (m/s, rad/s), 13 numbers; the truth ``law`` (depths over forces), the
+    ``layers`` (:data:`LAYER_DEPTH` …), the ``rocks`` (:data:`ROCK_OFFSET` …); updates the
+    soil's ``memory`` (the layers' gaps in it), the rocks' centres and which still ``hold``.
     """
+    layer_depths = layers[LAYER_DEPTH]
+    layer_stiffness = layers[LAYER_STIFFNESS]
+    layer_ultimate = layers[LAYER_ULTIMATE]
+    gaps = memory[GAPS:]
     position, orientation = motion[0:3], motion[3:7]
     linear, angular = motion[7:10], motion[10:13]
     c = constants
@@ -343,7 +349,7 @@ def soil_reaction(
         return
 
     # Vertical: rigid-plastic with an elastic contact.
-    yield_force = np.interp(depth, law_depth, law_force)
+    yield_force = np.interp(depth, law[0], law[1])
     k = c[VERTICAL_STIFFNESS]
     memory[HOLE] = max(memory[HOLE], depth - yield_force / k)
     sinking = -linear[2]
@@ -374,9 +380,9 @@ def soil_reaction(
             if not holding[i]:
                 continue
             rel = (
-                rock_centres[i, 0] - tip[0],
-                rock_centres[i, 1] - tip[1],
-                rock_centres[i, 2] - tip[2],
+                rocks[i, ROCK_CENTRE] - tip[0],
+                rocks[i, ROCK_CENTRE + 1] - tip[1],
+                rocks[i, ROCK_CENTRE + 2] - tip[2],
             )
             along = rel[0] * axis[0] + rel[1] * axis[1] + rel[2] * axis[2]
             radial = (rel[0] - along * axis[0], rel[1] - along * axis[1], rel[2] - along * axis[2])
@@ -426,9 +432,9 @@ def soil_reaction(
         for i in range(rocks.shape[0]):  # the rocks are fixed in the soil from now on
             x = crossing[0] + rocks[i, ROCK_OFFSET]
             y = crossing[1] + rocks[i, ROCK_OFFSET + 1]
-            rock_centres[i, 0], rock_centres[i, 1] = x, y
+            rocks[i, ROCK_CENTRE], rocks[i, ROCK_CENTRE + 1] = x, y
             ground = c[SURFACE_Z] + gx * (x - c[ORIGIN_X]) + gy * (y - c[ORIGIN_Y])
-            rock_centres[i, 2] = ground - rocks[i, ROCK_OFFSET + 2]
+            rocks[i, ROCK_CENTRE + 2] = ground - rocks[i, ROCK_OFFSET + 2]
 
     # Lateral and rocking: the layers the spike has reached push its axis back towards
     # the hole's centre line, beyond their gaps, at most with Broms' reaction.
