@@ -63,13 +63,16 @@ class RobotState:
     compiled controllers take whole; the named parts are views of it.
     """
 
-    __slots__ = ("_layout", "dof", "packed", "tool_force_z")
+    __slots__ = ("dof", "packed", "tool_force_z")
 
     def __init__(self, packed: Vector, dof: int, tool_force_z: float = 0.0) -> None:
         self.packed = packed
         self.dof = dof
         self.tool_force_z = tool_force_z
-        self._layout = _layout(dof)
+
+    def _part(self, index: int, size: int) -> Vector:
+        start = _layout(self.dof)[index]
+        return self.packed[start : start + size]
 
     @property
     def q(self) -> Vector:
@@ -84,38 +87,32 @@ class RobotState:
     @property
     def position(self) -> Vector:
         """Return the tool point's position, m."""
-        start = self._layout[2]
-        return self.packed[start : start + 3]
+        return self._part(2, 3)
 
     @property
     def orientation(self) -> Vector:
         """Return the last link's orientation, quaternion x, y, z, w."""
-        start = self._layout[3]
-        return self.packed[start : start + 4]
+        return self._part(3, 4)
 
     @property
     def twist(self) -> Vector:
         """Return the tool point's linear and angular velocity, m/s and rad/s."""
-        start = self._layout[4]
-        return self.packed[start : start + 6]
+        return self._part(4, 6)
 
     @property
     def bias_torque(self) -> Vector:
         """Return the bias torque, N·m."""
-        start = self._layout[5]
-        return self.packed[start : start + self.dof]
+        return self._part(5, self.dof)
 
     @property
     def jacobian(self) -> Vector:
         """Return the tool point's 6 × n Jacobian."""
-        start = self._layout[6]
-        return self.packed[start : start + 6 * self.dof].reshape(6, self.dof)
+        return self._part(6, 6 * self.dof).reshape(6, self.dof)
 
     @property
     def mass_matrix(self) -> Vector:
         """Return the joint-space inertia, kg·m²."""
-        start = self._layout[7]
-        return self.packed[start : start + self.dof * self.dof].reshape(self.dof, self.dof)
+        return self._part(7, self.dof * self.dof).reshape(self.dof, self.dof)
 
 
 @dataclass(frozen=True)

@@ -220,14 +220,15 @@ class Robot:
         ``stop_when(state)`` ended the motion early, else True.
         """
         timestep = self.scene.timestep_s
+        robot_state, command, step = self.robot_state, controller.command, self.scene.step
         for i in range(round(duration_s / timestep)):
             t = i * timestep
-            state = self.robot_state()
+            state = robot_state()
             if stop_when is not None and stop_when(state):
                 return False
             target = target_at(t)
-            output = controller.command(state, target, timestep)
-            self.scene.step(output.torque)
+            output = command(state, target, timestep)
+            step(output.torque)
             if on_step is not None:
                 on_step(t, state, output, target)
         return True

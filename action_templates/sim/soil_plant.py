@@ -239,11 +239,10 @@ class SoilPlant:
         constants[SPIKE_RADIUS] = shape.radius_m
         constants[TIP_HALF_ANGLE] = shape.half_angle_rad
         constants[SHAPE_LENGTH] = shape.length_m
-        self._constants = constants
-        self._law = np.vstack([truth.law.depth_m, truth.law.force_n])
+        law = np.vstack([truth.law.depth_m, truth.law.force_n])
         layer = geometry.spike_length_m / LAYERS
         depths = (np.arange(LAYERS) + 0.5) * layer
-        self._layers = np.vstack(
+        layers = np.vstack(
             [
                 depths,
                 cfg.subgrade_gradient_n_m3 * depths * layer,
@@ -257,7 +256,17 @@ class SoilPlant:
             rocks[i, ROCK_GIVE_WAY] = rock.give_way_n
             rocks[i, ROCK_STIFFNESS] = rock.stiffness_n_m
             rocks[i, ROCK_DAMPING] = 2 * cfg.damping_ratio * math.sqrt(rock.stiffness_n_m * m)
-        self._rocks = rocks
+        state = self.state
+        #: What the compiled step takes besides the housing's motion, bound once.
+        self._kernel_arguments = (
+            constants,
+            law,
+            layers,
+            state.memory,
+            rocks,
+            state.rocks_holding,
+            state.report,
+        )
 
     def surface_at(self, x: float, y: float) -> float:
         """Return the surface's height at a point (m): the site's plane."""
@@ -277,16 +286,7 @@ class SoilPlant:
         position, orientation = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
         linear, angular = pybullet.getBaseVelocity(body, physicsClientId=client)
         report = state.report
-        soil_reaction(
-            np.array(position + orientation + linear + angular),
-            self._constants,
-            self._law,
-            self._layers,
-            state.memory,
-            self._rocks,
-            state.rocks_holding,
-            report,
-        )
+        soil_reaction(np.array(position + orientation + linear + angular), *self._kernel_arguments)
         if report[ACTED]:
             numbers = report.tolist()
             pybullet.applyExternalForce(
