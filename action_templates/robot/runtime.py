@@ -86,7 +86,7 @@ class Robot:
         self.beacon = beacon
         self.held: HeldGeophone | None = None
         self.joint_controller = JointController()
-        self._ik_cache: dict[tuple, Vector | None] = {}
+        self._ik_cache: dict[tuple[int, ...], Vector | None] = {}
         scene.arm.reset(STOW_POSTURE)
 
     @classmethod
@@ -140,10 +140,6 @@ class Robot:
         return FACE if self.held is None else self.held.tip_in_flange()
 
     # -- kinematics ------------------------------------------------------------------------
-    def _arm_origin(self, base_pose: tuple[float, float, float]) -> Vector:
-        x, y, _ = base_pose
-        return np.array([x, y, self.height_at(x, y) + DECK_HEIGHT_M])
-
     def rack_faces(self, base_pose: tuple[float, float, float]) -> list[Vector]:
         """Return the docking faces of the rack's slots for a believed base pose, m."""
         x, y, yaw = base_pose
@@ -165,18 +161,29 @@ class Robot:
         is restored afterwards: nothing in the world changes.
         """
         point = self.tool_point() if point is None else np.asarray(point, dtype=float)
-        base_pose = self.base_pose if base_pose is None else base_pose
-        yaw = base_pose[2]
-        relative = _rotate_z(np.asarray(position) - self._arm_origin(base_pose), -yaw)
+        x, y, yaw = self.base_pose if base_pose is None else base_pose
+        # The target in the rover frame, as _rotate_z turns it, and its cache key, in plain
+        # floats: Python's round rounds half to even as np.round does, and np.round(q, 5)
+        # is rint(q * 1e5) / 1e5, so these integer keys group targets exactly as it does.
+        px, py, pz = np.asarray(position, dtype=float).tolist()
+        dx, dy, dz = px - x, py - y, pz - (self.height_at(x, y) + DECK_HEIGHT_M)
+        c, s = math.cos(-yaw), math.sin(-yaw)
+        rx, ry = c * dx - s * dy, s * dx + c * dy
         relative_orientation = quat_multiply(quat_conjugate(yaw_quaternion(yaw)), orientation)
         if relative_orientation[3] < 0:
             relative_orientation = -relative_orientation
+        tx, ty, tz = point.tolist()
         key = (
-            tuple(np.round(relative / IK_RESOLUTION_M).astype(int)),
-            tuple(np.round(relative_orientation, 5)),
-            tuple(np.round(point / IK_RESOLUTION_M).astype(int)),
+            round(rx / IK_RESOLUTION_M),
+            round(ry / IK_RESOLUTION_M),
+            round(dz / IK_RESOLUTION_M),
+            *[round(v * 1e5) for v in relative_orientation.tolist()],
+            round(tx / IK_RESOLUTION_M),
+            round(ty / IK_RESOLUTION_M),
+            round(tz / IK_RESOLUTION_M),
         )
         if key not in self._ik_cache:
+            relative = np.array([rx, ry, dz])
             self._ik_cache[key] = self._solve(point, relative, relative_orientation)
         return self._ik_cache[key]
 
