@@ -14,6 +14,7 @@ from action_templates.experiment.insertion import InsertionSettings, bench_robot
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from action_templates.robot.frames import DOWN, NOMINAL_TIP
 from action_templates.sim.arm import READY_POSTURE, Arm
+from action_templates.sim.camera import render_rgb
 from action_templates.sim.world import World
 from action_templates.soil.parameters import resolve_soil
 
@@ -300,14 +301,34 @@ def test_on_a_sloped_site_the_surface_is_the_terrains_plane(clay):
 
 
 def test_a_frozen_geophone_leaves_the_simulation_and_thaws_as_it_was(clay):
-    """A deployed geophone frozen: no plant steps for it, its pose holds exactly under a kick;
-    thawed, its own soil plant (with the soil's memory) acts again and the kick moves it."""
+    """A deployed geophone frozen: no plant steps for it, its body leaves PyBullet (a camera
+    still sees it drawn where it stood), its pose holds exactly under a kick; thawed, its own
+    soil plant (with the soil's memory) acts again and the kick moves it."""
     robot, geophone, plant = _planted(clay[0])
     scene = robot.scene
+    client = scene.world.client
+    position = geophone.pose()[0]
+    eye = position + np.array([0.25, 0.1, 0.1])
+
+    def picture():
+        return render_rgb(client, eye, position, 64, 48, 50.0).astype(float)
+
     try:
         plant.state.gaps_m[:] = 0.001  # the soil's memory, to find again
+        seen = picture()
+        bodies = pybullet.getNumBodies(physicsClientId=client)
         scene.freeze("g")
         assert "g" not in scene.plants and geophone.frozen
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies  # the drawing for it
+        drawn = picture()
+
+        def housing(image):  # pixels of the orange housing
+            r, g, b = image[..., 0], image[..., 1], image[..., 2]
+            return int(np.count_nonzero((r > g + 20) & (g > b + 20)))
+
+        assert housing(seen) > 50
+        assert abs(housing(drawn) - housing(seen)) <= 0.05 * housing(seen)
+        assert np.abs(drawn - seen).mean() < 2.0  # drawn as it stood (0–255 a channel)
         before = geophone.pose()
         geophone.kick(np.array([0.01, 0.0, 0.0]), scene.timestep_s)
         for _ in range(300):

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 Vector = NDArray[np.float64]
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def cross(a: Vector, b: Vector) -> Vector:
     """Return the cross product of two 3-vectors (numpy's general ``cross`` is ~20× slower)."""
     return np.array(
@@ -23,7 +23,7 @@ def cross(a: Vector, b: Vector) -> Vector:
     )
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def quat_multiply(a: Vector, b: Vector) -> Vector:
     """Return the Hamilton product a ⊗ b."""
     ax, ay, az, aw = a
@@ -38,13 +38,13 @@ def quat_multiply(a: Vector, b: Vector) -> Vector:
     )
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def quat_conjugate(q: Vector) -> Vector:
     """Return the inverse of a unit quaternion."""
     return np.array([-q[0], -q[1], -q[2], q[3]])
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def quat_to_matrix(q: Vector) -> Vector:
     """Return the rotation matrix of a unit quaternion."""
     x, y, z, w = q

@@ -21,52 +21,93 @@ class Geophone:
     def __init__(self, client: int, position: Vector, orientation: Vector) -> None:
         self.client = client
         self.geometry = GeophoneGeometry()
-        self.body = pybullet.loadURDF(
+        #: While frozen: the housing's pose (m, quaternion) and the body drawn in its place.
+        self._frozen_pose: tuple[Vector, Vector] | None = None
+        self._stand_in: int | None = None
+        self.body = self._load(position, orientation)
+        links = [-1, *range(pybullet.getNumJoints(self.body, physicsClientId=client))]
+        self.mass_kg, self.com_base_m = self._mass_properties(links)
+        self.rocking_inertia_kgm2, self.axial_inertia_kgm2 = self._inertia(links)
+        self._dock: int | None = None
+        self.rack_hold: int | None = None
+
+    def _load(self, position: Vector, orientation: Vector) -> int:
+        """Load the geophone's body at a pose; return its id."""
+        client = self.client
+        body = pybullet.loadURDF(
             str(GEOPHONE_URDF),
             basePosition=list(position),
             baseOrientation=list(orientation),
             physicsClientId=client,
         )
-        links = [-1, *range(pybullet.getNumJoints(self.body, physicsClientId=client))]
-        for link in links:
+        for link in range(-1, pybullet.getNumJoints(body, physicsClientId=client)):
             pybullet.changeDynamics(
-                self.body, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=client
+                body, link, linearDamping=0.0, angularDamping=0.0, physicsClientId=client
             )
             # The soil is the plant's business; the geophone collides with nothing.
-            pybullet.setCollisionFilterGroupMask(self.body, link, 0, 0, physicsClientId=client)
-        self.mass_kg, self.com_base_m = self._mass_properties(links)
-        self.rocking_inertia_kgm2, self.axial_inertia_kgm2 = self._inertia(links)
-        self._dock: int | None = None
-        self.rack_hold: int | None = None
-        self._links = links
-        self._masses: list[float] | None = None  # while frozen: the links' masses
+            pybullet.setCollisionFilterGroupMask(body, link, 0, 0, physicsClientId=client)
+        return body
 
     @property
     def frozen(self) -> bool:
-        """Return whether the body is held static (out of the dynamic simulation)."""
-        return self._masses is not None
+        """Return whether the geophone is out of the dynamic simulation."""
+        return self._frozen_pose is not None
 
     def freeze(self) -> None:
-        """Hold the body static where it stands (every link's mass 0: PyBullet's static
-        bodies; it collides with nothing anyway)."""
-        if self._masses is not None:
+        """Take the geophone out of the dynamic simulation where it stands: its pose kept,
+        its body removed (a static body still costs PyBullet 1.6 µs a step; removed it costs
+        nothing) and a drawing of it, with no mass and no collision, left for the cameras."""
+        if self._frozen_pose is not None:
             return
-        client = self.client
-        self._masses = [
-            pybullet.getDynamicsInfo(self.body, link, physicsClientId=client)[0]
-            for link in self._links
-        ]
-        for link in self._links:
-            pybullet.changeDynamics(self.body, link, mass=0.0, physicsClientId=client)
-        pybullet.resetBaseVelocity(self.body, [0, 0, 0], [0, 0, 0], physicsClientId=client)
+        self._frozen_pose = self.pose()
+        self._stand_in = self._drawing()
+        pybullet.removeBody(self.body, physicsClientId=self.client)
 
     def thaw(self) -> None:
-        """Give the body its masses back: it moves again."""
-        if self._masses is None:
+        """Put the geophone's body back where it was frozen, at rest: it moves again."""
+        if self._frozen_pose is None:
             return
-        for link, mass in zip(self._links, self._masses, strict=True):
-            pybullet.changeDynamics(self.body, link, mass=mass, physicsClientId=self.client)
-        self._masses = None
+        pybullet.removeBody(self._stand_in, physicsClientId=self.client)
+        self.body = self._load(*self._frozen_pose)
+        self._frozen_pose = self._stand_in = None
+
+    def _drawing(self) -> int:
+        """Return a massless body without collision shapes drawn like this one now: each
+        link's visual shapes, from the simulator's own data, at their present poses, as one
+        rigid drawing (a body with links would cost PyBullet as much as the geophone)."""
+        client = self.client
+        base_position, base_orientation = self.pose()
+        to_base = pybullet.invertTransform(base_position.tolist(), base_orientation.tolist())
+        keys = ("shapeTypes", "radii", "lengths", "halfExtents", "rgbaColors")
+        keys += ("visualFramePositions", "visualFrameOrientations")
+        shapes: dict[str, list] = {key: [] for key in keys}
+        for _, link, kind, size, _, position, orientation, colour in pybullet.getVisualShapeData(
+            self.body, physicsClientId=client
+        ):
+            if link >= 0:  # a link's visual frame is given in its own frame: into the base's
+                state = pybullet.getLinkState(self.body, link, physicsClientId=client)
+                in_base = pybullet.multiplyTransforms(*to_base, state[4], state[5])
+                position, orientation = pybullet.multiplyTransforms(*in_base, position, orientation)
+            box = kind == pybullet.GEOM_BOX
+            for key, value in (
+                ("shapeTypes", kind),
+                ("radii", 0.0 if box else size[1]),
+                ("lengths", 0.0 if box else size[0]),
+                ("halfExtents", [v / 2.0 for v in size] if box else [0.0, 0.0, 0.0]),
+                ("rgbaColors", colour),
+                ("visualFramePositions", position),
+                ("visualFrameOrientations", orientation),
+            ):
+                shapes[key].append(value)
+        drawing = pybullet.createVisualShapeArray(physicsClientId=client, **shapes)
+        return pybullet.createMultiBody(
+            0.0,
+            -1,
+            drawing,
+            base_position.tolist(),
+            base_orientation.tolist(),
+            physicsClientId=client,
+        )
 
     def _mass_properties(self, links: list[int]) -> tuple[float, Vector]:
         """Return the total mass (kg) and centre of mass in the base frame (m)."""
@@ -104,13 +145,18 @@ class Geophone:
 
     def pose(self) -> tuple[Vector, Vector]:
         """Return the housing frame's position (m) and quaternion (x, y, z, w)."""
+        if self._frozen_pose is not None:
+            position, orientation = self._frozen_pose
+            return position.copy(), orientation.copy()
         position, orientation = pybullet.getBasePositionAndOrientation(
             self.body, physicsClientId=self.client
         )
         return np.array(position), np.array(orientation)
 
     def velocity(self) -> tuple[Vector, Vector]:
-        """Return the housing's linear (m/s) and angular (rad/s) velocity."""
+        """Return the housing's linear (m/s) and angular (rad/s) velocity (0 while frozen)."""
+        if self._frozen_pose is not None:
+            return np.zeros(3), np.zeros(3)
         linear, angular = pybullet.getBaseVelocity(self.body, physicsClientId=self.client)
         return np.array(linear), np.array(angular)
 
@@ -193,6 +239,8 @@ class Geophone:
 
     def kick(self, angular_impulse_nms: Vector, timestep_s: float) -> None:
         """Apply an angular impulse (N·m·s, world axes) as a torque over the next step."""
+        if self._frozen_pose is not None:
+            return  # out of the simulation: nothing moves it
         torque = np.asarray(angular_impulse_nms, dtype=float) / timestep_s
         pybullet.applyExternalTorque(
             self.body, -1, torque.tolist(), pybullet.WORLD_FRAME, physicsClientId=self.client

@@ -97,7 +97,7 @@ class Jam:
     excess_n: float
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@numba.njit(cache=True, error_model="numpy")
 def _closest_on_segment(
     rho: float, h: float, r0: float, h0: float, r1: float, h1: float
 ) -> tuple[float, float]:
