@@ -13,8 +13,14 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..experiment.insertion import warm_up
+from ..experiment.suite import SuiteSettings, feed_forward_law, soil_truth
+from ..soil.parameters import resolve_soil
 from .executors import TrialExecutor
 from .trials import InsertionTrial, NetworkTrial, run_trial
+
+#: The soil the kernels are warmed up in (any soil exercises the same kernels).
+WARM_UP_SOIL = "clay_particles"
 
 
 def done_trials(path: Path) -> list[dict[str, str]]:
@@ -31,12 +37,19 @@ def run_campaign(
     out: Path,
     progress: Callable[[str, float], None] | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the trials not yet in ``out/trials.csv``; return every row, old and new."""
+    """Run the trials not yet in ``out/trials.csv``; return every row, old and new.
+
+    The control loop's compiled kernels are made ready here first, so the workers load them
+    from the cache instead of all compiling them at once on a fresh install."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / "trials.csv"
     old = done_trials(path)
     finished = {_row_key(row) for row in old}
     todo = [t for t in trials if _trial_key(t) not in finished]
+    if todo:
+        soil = resolve_soil(WARM_UP_SOIL)
+        truth = soil_truth(soil, SuiteSettings())
+        warm_up(truth, feed_forward_law(soil, truth, SuiteSettings())[0])
     rows: list[dict[str, Any]] = [dict(r) for r in old]
     writer = None
     with path.open("a", newline="", encoding="utf-8") as f:

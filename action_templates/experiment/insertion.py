@@ -164,6 +164,27 @@ def bench_robot(truth: PlantTruth, seed: int = 0, force_noise_n: float = 0.0) ->
     return Robot(scene, force_noise_n=force_noise_n, noise_seed=seed)
 
 
+def warm_up(truth: PlantTruth, law: TabulatedForce) -> None:
+    """Compile the 1 kHz loop's kernels in this process, or load them from numba's cache on
+    disk: a few steps of every controller and of the joint loop on the bench, the spike in
+    ``truth``'s soil. Worker processes started after it find the cache filled and never
+    compile the same kernels at once (concurrent first compiles can collide in the cache)."""
+    robot = bench_robot(truth)
+    try:
+        start = np.array([*InsertionSettings().site_xy, robot.height_at(0.55, 0.0)])
+        posture = robot.reach(start, DOWN, NOMINAL_TIP)
+        robot.scene.arm.reset(posture)
+        robot.hand_over("g1")
+        robot.scene.start_soil("g1")
+        hold = CartesianTarget(start, DOWN)
+        for name in CONTROLLERS:
+            controller = make_controller(name, posture, law, float(start[2]))
+            robot.follow(controller, lambda t: hold, 3 * robot.scene.timestep_s)
+        robot.idle(3 * robot.scene.timestep_s)
+    finally:
+        robot.close()
+
+
 def run_insertion(
     controller_name: str,
     truth: PlantTruth,
