@@ -150,13 +150,16 @@ class StepPlanner:
                 self.situation(action, base, known)
             )
             name = action.name
-            options = [o for o in feasibility.options if (name, o.key) not in avoid]
-            if not options and i >= deepest[0]:
-                deepest[:] = [i, feasibility.reason or "every option was tried"]
-            for option in options:
+            tried = False  # the options are taken as they come: a lazy model checks no more
+            for option in feasibility.options:
+                if (name, option.key) in avoid:
+                    continue
+                tried = True
                 rest = search(i + 1, option.poses.get("base", base), known.plus(option.predicted))
                 if rest is not None:
                     return [PlannedStep(action, option), *rest]
+            if not tried and i >= deepest[0]:
+                deepest[:] = [i, feasibility.reason or "every option was tried"]
             return None
 
         steps = search(0, base_pose, given)

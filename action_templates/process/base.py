@@ -8,7 +8,8 @@ what its execution senses (what postconditions may test), and two methods:
   nothing in the world) and the planner calls it for every step of every leg, on a robot
   whose world is never stepped; the executor calls it again before the step runs. It returns
   the ways the step can be done (:class:`Option`: the poses it will use, in the believed
-  world) or the reason it cannot.
+  world) or the reason it cannot; with :meth:`Feasibility.checked` its candidates are
+  checked only as far as the planner takes them (the first that works, as a rule).
 * ``execute(situation, option) -> Outcome`` — drive the robot through the chosen option's
   poses and report measurements, and a typed result the steps after it may use.
 
@@ -20,7 +21,8 @@ folder the run writes files to. ``Outcome.files`` lists the files a step wrote.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Hashable, Mapping
+import math
+from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -54,17 +56,83 @@ class Option:
     predicted: Any = None
 
 
-@dataclass(frozen=True)
-class Feasibility:
-    """The options a step can be done with, best first, or why it cannot be done."""
+class Checked(Sequence[Option]):
+    """The options of candidates checked in order, each checked once and only when the
+    options are asked for that far (by iterating, indexing, ``len`` or truth): a planner
+    that takes the first option that works checks no more candidates.
 
-    options: tuple[Option, ...] = ()
-    reason: str = ""
+    ``results`` yields per candidate its :class:`Option`, or why it fails (a str) or None;
+    ``otherwise`` is the reason when no candidate passes and none said why.
+    """
+
+    def __init__(self, results: Iterable[Option | str | None], otherwise: str = "") -> None:
+        self._results: Iterator[Option | str | None] | None = iter(results)
+        self._found: list[Option] = []
+        self._failure = ""
+        self._otherwise = otherwise
+
+    def _check(self, count: float) -> None:
+        """Check candidates until ``count`` options are found or none is left."""
+        while self._results is not None and len(self._found) < count:
+            try:
+                result = next(self._results)
+            except StopIteration:
+                self._results = None
+                return
+            if isinstance(result, Option):
+                self._found.append(result)
+            elif result and not self._failure:
+                self._failure = result
+
+    def __iter__(self) -> Iterator[Option]:
+        i = 0
+        while True:
+            self._check(i + 1)
+            if i == len(self._found):
+                return
+            yield self._found[i]
+            i += 1
+
+    def __len__(self) -> int:
+        self._check(math.inf)
+        return len(self._found)
+
+    def __getitem__(self, index: int | slice) -> Option | list[Option]:
+        self._check(index + 1 if isinstance(index, int) and index >= 0 else math.inf)
+        return self._found[index]
+
+    def __bool__(self) -> bool:
+        self._check(1)
+        return bool(self._found)
+
+    @property
+    def reason(self) -> str:
+        """Return the first failed candidate's reason (checking them all), or ``otherwise``
+        if no candidate passes and none said why."""
+        self._check(math.inf)
+        return self._failure or ("" if self._found else self._otherwise)
+
+
+class Feasibility:
+    """The options a step can be done with, best first, or why it cannot be done.
+
+    ``options`` may be :class:`Checked`, found as they are asked for; ``reason`` is then
+    its reason.
+    """
+
+    def __init__(self, options: Sequence[Option] = (), reason: str = "") -> None:
+        self.options = options
+        self._reason = reason
 
     @property
     def ok(self) -> bool:
         """Return whether the step can be done at all."""
         return bool(self.options)
+
+    @property
+    def reason(self) -> str:
+        """Return why the step cannot be done (or why a candidate failed), "" if nothing did."""
+        return self.options.reason if isinstance(self.options, Checked) else self._reason
 
     @classmethod
     def one(cls, **poses: Any) -> Feasibility:
@@ -75,6 +143,11 @@ class Feasibility:
     def no(cls, reason: str) -> Feasibility:
         """Return that the step cannot be done, and why."""
         return cls((), reason)
+
+    @classmethod
+    def checked(cls, results: Iterable[Option | str | None], otherwise: str = "") -> Feasibility:
+        """Return the options of candidates checked only as far as asked (:class:`Checked`)."""
+        return cls(Checked(results, otherwise))
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,8 @@ class DriveTo:
         self.parameters = parameters
 
     def feasible(self, situation: Situation) -> Feasibility:
-        """Return the base poses facing the location that the base may stand on."""
+        """Return the base poses facing the location that the base may stand on, each checked
+        when the options are asked for that far."""
         to = situation.arguments["to"]
         if to not in situation.sites.places:
             return Feasibility.no(f"unknown location {to!r}")
@@ -45,15 +46,18 @@ class DriveTo:
         x, y, yaw = situation.base_pose
         approach = math.atan2(ty - y, tx - x) if math.hypot(tx - x, ty - y) > 1e-6 else yaw
         reach = self.parameters.reach_m
-        options = []
-        for offset in HEADING_OFFSETS_DEG:
+
+        def check(offset: int) -> Option | None:
             heading = approach + math.radians(offset)
-            base = (tx - reach * math.cos(heading), ty - reach * math.sin(heading), heading)
-            if situation.sites.can_stand(base[0], base[1]):
-                options.append(Option({"base": base}, key=offset))
-        if not options:
-            return Feasibility.no(f"no base pose around {to} is drivable and clear of rocks")
-        return Feasibility(tuple(options))
+            bx, by = tx - reach * math.cos(heading), ty - reach * math.sin(heading)
+            if not situation.sites.can_stand(bx, by):
+                return None
+            return Option({"base": (bx, by, heading)}, key=offset)
+
+        return Feasibility.checked(
+            (check(offset) for offset in HEADING_OFFSETS_DEG),
+            f"no base pose around {to} is drivable and clear of rocks",
+        )
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Drive to the option's base pose; report where the rover believes it stopped."""

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robot.frames import NOMINAL_TIP
-from .base import Feasibility, Option, Outcome, Realigned, Situation, Touched, unreachable
+from .base import XY, Feasibility, Option, Outcome, Realigned, Situation, Touched, unreachable
 
 
 class Place:
@@ -46,24 +46,24 @@ class Place:
         self.parameters = parameters
 
     def feasible(self, situation: Situation) -> Feasibility:
-        """Return the surface points at and around the site the tip can reach."""
+        """Return the surface points at and around the site the tip can reach, each checked
+        when the options are asked for that far."""
         site = situation.arguments["s"]
         candidates = (situation.sites.places[site], *situation.sites.alternatives.get(site, ()))
-        options, reason = [], ""
-        for xy in candidates:
-            point = situation.point(xy)
-            probe = point - np.array([0.0, 0.0, self.parameters.search_depth_m])
-            if situation.reach(point, situation.down(), NOMINAL_TIP) and situation.reach(
-                probe, situation.down(), NOMINAL_TIP
-            ):
-                predicted = Touched(site, xy, float(point[2]))
-                key = (round(xy[0], 4), round(xy[1], 4))
-                options.append(
-                    Option({"surface": point}, key, avoid_on_retry=True, predicted=predicted)
-                )
-            elif not reason:
-                reason = unreachable(point)
-        return Feasibility(tuple(options), reason)
+        down = situation.down()
+        return Feasibility.checked(self._check(situation, site, xy, down) for xy in candidates)
+
+    def _check(self, situation: Situation, site: str, xy: XY, down: np.ndarray) -> Option | str:
+        """Return the option of putting the tip down at ``xy`` (m), or why the arm cannot."""
+        point = situation.point(xy)
+        probe = point - np.array([0.0, 0.0, self.parameters.search_depth_m])
+        if not (
+            situation.reach(point, down, NOMINAL_TIP) and situation.reach(probe, down, NOMINAL_TIP)
+        ):
+            return unreachable(point)
+        predicted = Touched(site, xy, float(point[2]))
+        key = (round(xy[0], 4), round(xy[1], 4))
+        return Option({"surface": point}, key, avoid_on_retry=True, predicted=predicted)
 
     def execute(self, situation: Situation, option: Option) -> Outcome:
         """Lower the tip onto the surface; report where it touched by the arm's kinematics."""
