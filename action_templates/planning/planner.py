@@ -126,16 +126,48 @@ def leg_actions(
     ]
 
 
-def _renamed(action: GroundedAction, names: Mapping[str, str]) -> GroundedAction:
-    """Return ``action`` with its objects renamed by ``names`` (others kept)."""
-    return GroundedAction(
-        action.header,
-        tuple((parameter, names.get(o, o)) for parameter, o in action.binding),
-        _facts(action.positive, names),
-        _facts(action.negative, names),
-        _facts(action.add, names),
-        _facts(action.delete, names),
-    )
+#: The empty fact set the renamed actions share.
+_NO_FACTS: frozenset[Fact] = frozenset()
+
+
+@dataclass(frozen=True)
+class _PatternPlan:
+    """A pattern's plan kept for renaming: its actions, the distinct facts they name, and
+    per action the places among those of the facts of its positive, negative, add and
+    delete sets (in each set's order)."""
+
+    actions: tuple[GroundedAction, ...]
+    facts: tuple[Fact, ...]
+    parts: tuple[tuple[tuple[int, ...], ...], ...]
+
+    @classmethod
+    def of(cls, actions: Sequence[GroundedAction]) -> _PatternPlan:
+        """Return the plan of ``actions``."""
+        index: dict[Fact, int] = {}
+        parts = tuple(
+            tuple(
+                tuple(index.setdefault(f, len(index)) for f in facts)
+                for facts in (a.positive, a.negative, a.add, a.delete)
+            )
+            for a in actions
+        )
+        return cls(tuple(actions), tuple(index), parts)
+
+    def renamed(self, names: Mapping[str, str]) -> list[GroundedAction]:
+        """Return the actions with their objects renamed by ``names`` (others kept); each
+        renamed fact is one object, shared by the actions that name it."""
+        name = names.get
+        facts = [Fact(f.predicate, tuple([name(a, a) for a in f.args])) for f in self.facts]
+        renamed = []
+        for action, parts in zip(self.actions, self.parts, strict=True):
+            positive, negative, add, delete = (
+                frozenset([facts[i] for i in part]) if part else _NO_FACTS for part in parts
+            )
+            binding = tuple([(parameter, name(o, o)) for parameter, o in action.binding])
+            renamed.append(
+                GroundedAction(action.header, binding, positive, negative, add, delete, action.meta)
+            )
+        return renamed
 
 
 class LegPatterns:
@@ -153,7 +185,7 @@ class LegPatterns:
         self.registry = registry
         self.objects = objects
         self._actions: dict[tuple[str, ...], list[GroundedAction]] = {}
-        self._plans: dict[tuple[Any, ...], list[GroundedAction]] = {}
+        self._plans: dict[tuple[Any, ...], _PatternPlan] = {}
 
     def proposer(
         self, state: State, goal: frozenset[Fact], places: Sequence[str], geophones: Sequence[str]
@@ -178,12 +210,12 @@ class LegPatterns:
         def propose(banned: frozenset[str]) -> list[GroundedAction]:
             key = (pattern, frozenset(by_name[n].name for n in banned))
             if key in self._plans:
-                return [_renamed(a, to_object) for a in self._plans[key]]
+                return self._plans[key].renamed(to_object)
             # The first leg of a pattern is searched in its own names: the search breaks
             # ties by the names' order, which the placeholders' names need not keep.
             real = leg_actions(self.registry, dict(self.objects), places, geophones)
             plan = cheapest_plan(state, goal, [a for a in real if a.name not in banned])
-            self._plans[key] = [by_name[a.name] for a in plan]
+            self._plans[key] = _PatternPlan.of([by_name[a.name] for a in plan])
             return plan
 
         return propose
