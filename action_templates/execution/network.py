@@ -129,7 +129,7 @@ def network_robot(plan: NetworkPlan, registry: Registry, seed: int) -> Robot:
         seed=seed,
         imu_noise_deg=float(properties.get("imu_noise_deg", 0.05)),
         imu_bias_deg=float(properties.get("imu_bias_deg", 0.2)),
-        height_at=lambda x, y: float(terrain.height(x, y)),
+        height_at=lambda x, y: float(terrain.height_at(x, y)),
         rack_capacity=layout.rack_capacity,
     )
     beacon = None
