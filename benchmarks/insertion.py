@@ -36,24 +36,20 @@ def _floor_calls(robot):
     client, body, joints, dock = arm.client, arm.body, arm.joints, geophone._dock
     zero3, torques = [0.0, 0.0, 0.0], [0.0] * arm.dof
 
-    def loop(steps: int) -> None:
+    world, torque_control = pybullet.WORLD_FRAME, pybullet.TORQUE_CONTROL
+
+    def loop(steps: int) -> None:  # the calls as the runtime makes them (client by position)
         for _ in range(steps):
-            pybullet.getJointStates(body, joints, physicsClientId=client)
-            pybullet.getConstraintState(dock, physicsClientId=client)
-            position, _ = pybullet.getBasePositionAndOrientation(
-                geophone.body, physicsClientId=client
-            )
-            pybullet.getBaseVelocity(geophone.body, physicsClientId=client)
-            pybullet.applyExternalForce(
-                geophone.body, -1, zero3, position, pybullet.WORLD_FRAME, physicsClientId=client
-            )
-            pybullet.applyExternalTorque(
-                geophone.body, -1, zero3, pybullet.WORLD_FRAME, physicsClientId=client
-            )
+            pybullet.getJointStates(body, joints, client)
+            pybullet.getConstraintState(dock, client)
+            position, _ = pybullet.getBasePositionAndOrientation(geophone.body, client)
+            pybullet.getBaseVelocity(geophone.body, client)
+            pybullet.applyExternalForce(geophone.body, -1, zero3, position, world, client)
+            pybullet.applyExternalTorque(geophone.body, -1, zero3, world, client)
             pybullet.setJointMotorControlArray(
-                body, joints, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=client
+                body, joints, torque_control, forces=torques, physicsClientId=client
             )
-            pybullet.stepSimulation(physicsClientId=client)
+            pybullet.stepSimulation(client)
 
     return loop
 
@@ -111,7 +107,7 @@ def main() -> None:
             world.restore_state(saved)
             began = time.perf_counter()
             for _ in range(per_round):
-                world.step()
+                pybullet.stepSimulation(world.client)
             totals["bare"] += time.perf_counter() - began
         steps = per_round * args.rounds
         results = {name: totals[name] / steps for name in (*names, "floor")}

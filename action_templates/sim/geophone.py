@@ -251,7 +251,7 @@ class Geophone:
         wrist force sensor reads it: −m g while the geophone hangs free; 0 undocked."""
         if self._dock is None:
             return 0.0
-        return pybullet.getConstraintState(self._dock, physicsClientId=self.client)[2]
+        return pybullet.getConstraintState(self._dock, self.client)[2]  # read every millisecond
 
     def tip_in_flange(self) -> Vector:
         """Return the spike tip's position in link 7's frame when docked, m."""

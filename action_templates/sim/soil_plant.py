@@ -283,23 +283,18 @@ class SoilPlant:
         """Compute the soil's action on the spike now and apply it for the next step."""
         geophone, state = self.geophone, self.state
         body, client = geophone.body, geophone.client
-        position, orientation = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
-        linear, angular = pybullet.getBaseVelocity(body, physicsClientId=client)
+        # The client by position: a keyword costs 0.1 µs a call, and this runs every millisecond.
+        position, orientation = pybullet.getBasePositionAndOrientation(body, client)
+        linear, angular = pybullet.getBaseVelocity(body, client)
         report = state.report
         soil_reaction(np.array(position + orientation + linear + angular), *self._kernel_arguments)
         if report[ACTED]:
             numbers = report.tolist()
+            world = pybullet.WORLD_FRAME
             pybullet.applyExternalForce(
-                body,
-                -1,
-                numbers[FORCE : FORCE + 3],
-                position,
-                pybullet.WORLD_FRAME,
-                physicsClientId=client,
+                body, -1, numbers[FORCE : FORCE + 3], position, world, client
             )
-            pybullet.applyExternalTorque(
-                body, -1, numbers[TORQUE : TORQUE + 3], pybullet.WORLD_FRAME, physicsClientId=client
-            )
+            pybullet.applyExternalTorque(body, -1, numbers[TORQUE : TORQUE + 3], world, client)
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -28,7 +28,7 @@ class World:
         """Advance the simulation by one time step; a fault of the simulator is an
         :class:`ExecutionError`."""
         try:
-            pybullet.stepSimulation(physicsClientId=self.client)
+            pybullet.stepSimulation(self.client)  # the client by position: the 1 kHz loop's call
         except pybullet.error as exc:
             raise ExecutionError(f"the simulation failed: {exc}") from exc
         self.time_s += self.timestep_s
