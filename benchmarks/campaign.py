@@ -8,7 +8,8 @@ soil.c2=30%``, impedance_ff, 90 mm): the same trials every time, through the sam
 and executors the CLI uses. Trials per CPU-second are taken in this process, one after
 another (``time.process_time``); the pools are timed by the wall clock from submitting the
 first trial to the last result, workers started beforehand (a pool's start-up is printed
-apart). Prints the figures of this one run; nothing is asserted.
+apart), and include the runner's warming the kernels up in this process (0.3 s from the
+cache). Prints the figures of this one run; nothing is asserted.
 """
 
 from __future__ import annotations
