@@ -17,7 +17,7 @@
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
@@ -356,9 +356,30 @@ def chain_templates(
     return steps, assignment, subgoals
 
 
+class _OnDemand(Mapping[str, Any]):
+    """A mapping whose values are made by ``make`` from those of ``sources``, each when first
+    asked for."""
+
+    def __init__(self, sources: Mapping[str, Any], make: Callable[[Any], Any]) -> None:
+        self._sources, self._make = sources, make
+        self._made: dict[str, Any] = {}
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in self._made:
+            self._made[key] = self._make(self._sources[key])
+        return self._made[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._sources)
+
+    def __len__(self) -> int:
+        return len(self._sources)
+
+
 def site_map(layout: Layout, terrain: Terrain, receivers: Sequence[PlacedReceiver]) -> SiteMap:
-    """Return the rover's map of the network's places: positions, retry points, the source
-    distance check, where the base may stand, and the controller's soil model at a point."""
+    """Return the rover's map of the network's places: positions, retry points (each site's
+    found when first asked for), the source distance check, where the base may stand, and
+    the controller's soil model at a point."""
     planned = {site_object(r.name): r.planned for r in receivers}
 
     @cache
@@ -370,7 +391,9 @@ def site_map(layout: Layout, terrain: Terrain, receivers: Sequence[PlacedReceive
     return SiteMap(
         places={LANDER: layout.lander} | {site_object(r.name): r.site for r in receivers},
         soil_law_at=lambda x, y: law_of(layout.soil_at((x, y)).name),
-        alternatives={site_object(r.name): retry_sites(terrain, layout, r) for r in receivers},
+        alternatives=_OnDemand(
+            {site_object(r.name): r for r in receivers}, lambda r: retry_sites(terrain, layout, r)
+        ),
         distance_error=lambda site, xy: distance_error(layout, planned[site], xy),
         distance_bound=lambda site, xy, cov: distance_bound_95(layout, planned[site], xy, cov),
         can_stand=lambda x, y: can_stand(terrain, x, y),

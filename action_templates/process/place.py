@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,9 +50,13 @@ class Place:
         """Return the surface points at and around the site the tip can reach, each checked
         when the options are asked for that far."""
         site = situation.arguments["s"]
-        candidates = (situation.sites.places[site], *situation.sites.alternatives.get(site, ()))
-        down = situation.down()
-        return Feasibility.checked(self._check(situation, site, xy, down) for xy in candidates)
+        here, down = situation.sites.places[site], situation.down()
+
+        def candidates() -> Iterator[XY]:  # the alternatives only once the site itself fails
+            yield here
+            yield from situation.sites.alternatives.get(site, ())
+
+        return Feasibility.checked(self._check(situation, site, xy, down) for xy in candidates())
 
     def _check(self, situation: Situation, site: str, xy: XY, down: np.ndarray) -> Option | str:
         """Return the option of putting the tip down at ``xy`` (m), or why the arm cannot."""
