@@ -78,7 +78,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 def run_plan(args: argparse.Namespace) -> int:
     """Print the plan; optionally write its PDDL."""
     layout = load_layout(args.layout)
-    registry = load_registry(args.templates)
+    registry = load_registry(args.templates, args.models)
     plan = plan_network(layout, registry)
     print(f"network {layout.name} on the {layout.body}: {len(plan.receivers)} receivers")
     for placed in plan.receivers:
@@ -134,7 +134,7 @@ def _report_user_templates(registry, plan) -> None:
 def run_deploy_network(args: argparse.Namespace) -> int:
     """Plan, deploy, report; a bug stops the run after the report of what it reached."""
     layout = load_layout(args.layout)
-    registry = load_registry(args.templates)
+    registry = load_registry(args.templates, args.models)
     # Everything StationXML and the survey need is checked before any simulation.
     if args.stationxml and layout.origin is None:
         raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")

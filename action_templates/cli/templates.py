@@ -14,6 +14,7 @@ from ..templates.registry import load_registry, validate_files
 
 
 def add_templates_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--templates DIR`` and ``--models DIR``, the user's folders, to a command."""
     parser.add_argument(
         "--templates",
         type=Path,
@@ -21,6 +22,17 @@ def add_templates_option(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="DIR",
         help="a folder of your own templates, object classes or vocabularies (repeatable)",
+    )
+    parser.add_argument(
+        "--models",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="DIR",
+        help=(
+            "a folder of your own process models: a template's 'model: NAME:Class' loads "
+            "DIR/NAME.py (repeatable; nothing is imported from the working directory)"
+        ),
     )
 
 
@@ -81,7 +93,7 @@ def register(commands: argparse._SubParsersAction) -> None:
 
 def run_list(args: argparse.Namespace) -> int:
     """Print every template."""
-    registry = load_registry(args.templates)
+    registry = load_registry(args.templates, args.models)
     print(f"{'template':<24}{'object':<10}{'parameters':<40}process model")
     for template in sorted(
         registry.templates.values(), key=lambda t: (t.header.object_class, t.name)
@@ -95,7 +107,7 @@ def run_list(args: argparse.Namespace) -> int:
 
 def run_show(args: argparse.Namespace) -> int:
     """Print one template in full."""
-    registry = load_registry(args.templates)
+    registry = load_registry(args.templates, args.models)
     try:
         template = registry.template(args.name)
     except KeyError as exc:
@@ -122,7 +134,7 @@ def run_show(args: argparse.Namespace) -> int:
 
 def run_validate(args: argparse.Namespace) -> int:
     """Validate files; the first mistake is reported as ``file:line: field: message``."""
-    for name in validate_files(args.paths, args.templates):
+    for name in validate_files(args.paths, args.templates, args.models):
         print(f"ok: {name}")
     return 0
 
@@ -147,7 +159,7 @@ def run_deploy_one(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise PlanningError("--seeds must be at least 1")
     results: list[SingleResult] = []
-    registry = load_registry(args.templates)
+    registry = load_registry(args.templates, args.models)
     observers = [_print_step]
     # rerun takes 0.4 s to import: only a run that records pays it.
     from ..recording.rerun_recorder import RerunRecorder

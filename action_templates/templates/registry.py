@@ -8,6 +8,8 @@ and vocabularies, and templates that name an existing class in ``object``. A tem
 class lists is loaded even if it lies outside every folder. A template with ``replaces:
 NAME`` takes the place of the loaded template ``NAME`` of the same class. Templates are found
 through the objects of a world (:meth:`Registry.templates_for`), never through a global list.
+Their process models come only from where :mod:`.models` allows: the shipped package,
+installed plugins and the user's ``--models`` folders.
 
 Every mistake is an :class:`~action_templates.errors.InputError` naming the file, the line
 and the field.
@@ -16,7 +18,6 @@ and the field.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import typing
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from ..model.logic import (
 from ..paths import PROJECT_ROOT
 from ..yamlio import Document, load_document, validate
 from .deployment import DeploymentProblem, deployment_problem
+from .models import ModelError, check_folders, load_model
 from .postconditions import Postcondition, parse_postcondition
 
 TEMPLATES_DIR = PROJECT_ROOT / "templates"
@@ -187,20 +189,12 @@ def _object_class(doc: Document, types: TypeHierarchy) -> ObjectClass:
     )
 
 
-def _import_model(doc: Document, dotted: str) -> type:
-    module_name, _, class_name = dotted.partition(":")
-    where = ("process_model", "model")
+def _model(doc: Document, name: str, model_folders: Sequence[Path]) -> type:
+    """Return the process model ``name``, from the sources :mod:`.models` allows."""
     try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise doc.error(where, f"cannot import {module_name!r}: {exc}") from None
-    model = getattr(module, class_name, None)
-    if not isinstance(model, type):
-        raise doc.error(where, f"{module_name} has no class {class_name!r}")
-    for needed in ("Parameters", "MEASURES", "feasible", "execute"):
-        if not hasattr(model, needed):
-            raise doc.error(where, f"{dotted} is not a process model: it lacks {needed!r}")
-    return model
+        return load_model(name, model_folders)
+    except ModelError as exc:
+        raise doc.error(("process_model", "model"), str(exc)) from None
 
 
 def _model_parameters(doc: Document, model: type, given: Mapping[str, Any]) -> Any:
@@ -237,7 +231,12 @@ def _literals(
     return tuple(literals)
 
 
-def _template(doc: Document, vocabulary: Vocabulary, classes: Mapping[str, ObjectClass]):
+def _template(
+    doc: Document,
+    vocabulary: Vocabulary,
+    classes: Mapping[str, ObjectClass],
+    model_folders: Sequence[Path],
+):
     validate(doc, "action_template")
     data = doc.data
     owner = classes.get(data["object"])
@@ -284,7 +283,7 @@ def _template(doc: Document, vocabulary: Vocabulary, classes: Mapping[str, Objec
             raise doc.error(
                 ("effects", "add", i), f"contradictory effects: {literal} is also deleted"
             )
-    model = _import_model(doc, data["process_model"]["model"])
+    model = _model(doc, data["process_model"]["model"], model_folders)
     parameters_given = data["process_model"].get("parameters", {})
     model_parameters = _model_parameters(doc, model, parameters_given)
     names = {**owner.properties, **dataclasses.asdict(model_parameters)}
@@ -353,8 +352,15 @@ def _replace(doc: Document, template: ActionTemplate, registry: Registry) -> Non
     registry.replaced[template.name] = target.name
 
 
-def load_registry(extra_folders: Sequence[Path] = ()) -> Registry:
-    """Load the shipped templates and those in ``extra_folders``."""
+def load_registry(
+    extra_folders: Sequence[Path] = (), model_folders: Sequence[Path] = ()
+) -> Registry:
+    """Load the shipped templates and those in ``extra_folders``.
+
+    Their process models come from the shipped package, installed plugins and the
+    ``model_folders`` (``--models``) alone (:mod:`.models`).
+    """
+    model_folders = check_folders(model_folders)
     docs = _documents([TEMPLATES_DIR, *extra_folders])
     by_kind: dict[str, list[Document]] = {
         "vocabulary": [],
@@ -388,7 +394,9 @@ def load_registry(extra_folders: Sequence[Path] = ()) -> Registry:
     owned = {path: cls for cls in registry.classes.values() for path in cls.template_files}
     replacements = []
     for doc in template_docs:
-        template, registry.vocabulary = _template(doc, registry.vocabulary, registry.classes)
+        template, registry.vocabulary = _template(
+            doc, registry.vocabulary, registry.classes, model_folders
+        )
         listed_by = owned.get(doc.path.resolve())
         if listed_by is not None and listed_by.name != template.header.object_class:
             raise doc.error(("object",), f"listed by class {listed_by.name!r} in {listed_by.path}")
@@ -409,13 +417,19 @@ def load_registry(extra_folders: Sequence[Path] = ()) -> Registry:
     return registry
 
 
-def validate_files(paths: Sequence[Path], extra_folders: Sequence[Path] = ()) -> list[str]:
+def validate_files(
+    paths: Sequence[Path],
+    extra_folders: Sequence[Path] = (),
+    model_folders: Sequence[Path] = (),
+) -> list[str]:
     """Validate template files (or folders of them) against the registry; return their names.
 
-    Raise :class:`InputError` at the first mistake.
+    Their process models may also come from ``model_folders``. Raise :class:`InputError` at
+    the first mistake.
     """
     folders = [Path(p).resolve() for p in paths if Path(p).is_dir()]
-    registry = load_registry([*extra_folders, *folders])
+    registry = load_registry([*extra_folders, *folders], model_folders)
+    model_folders = check_folders(model_folders)
     names = [
         t.name
         for t in registry.templates.values()
@@ -428,7 +442,7 @@ def validate_files(paths: Sequence[Path], extra_folders: Sequence[Path] = ()) ->
         doc = load_document(path)
         kind = _kind(doc)
         if kind == "action_template":
-            template, _ = _template(doc, registry.vocabulary, registry.classes)
+            template, _ = _template(doc, registry.vocabulary, registry.classes, model_folders)
             loaded = registry.templates.get(template.name)
             if template.replaces is not None and (
                 loaded is None or loaded.path != doc.path.resolve()

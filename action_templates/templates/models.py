@@ -1,0 +1,129 @@
+"""Where a template's process model comes from: never from the working directory.
+
+A template names its model as ``module:Class`` (``process_model.model``). The name is looked
+up in three places, in this order, and nowhere else:
+
+1. the shipped models, modules of :data:`SHIPPED_PACKAGE` (``action_templates.process.insert:
+   Insert``);
+2. the models installed packages register in the entry-point group :data:`ENTRY_POINT_GROUP`,
+   named by the entry point's value (``name = "mypackage.tamp:Tamp"`` lets a template say
+   ``model: mypackage.tamp:Tamp``);
+3. the folders the user passes with ``--models DIR``: ``tamp:Tamp`` loads the file
+   ``DIR/tamp.py`` by its path (the first folder that has it), with no change to ``sys.path``.
+
+Any other name is refused before anything is imported, so a template file from someone else
+cannot run code of their choosing by naming a module that lies beside it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import re
+import sys
+from collections.abc import Sequence
+from importlib.metadata import entry_points
+from pathlib import Path
+from types import ModuleType
+
+from ..errors import InputError
+
+SHIPPED_PACKAGE = "action_templates.process"
+ENTRY_POINT_GROUP = "action_templates.process_models"
+_FOLDER_MODULE = re.compile(r"[A-Za-z_]\w*")
+_NEEDED = ("Parameters", "MEASURES", "feasible", "execute")
+
+
+class ModelError(Exception):
+    """A process model that cannot be found or loaded; the message says why, in one line."""
+
+
+def registered_models() -> dict[str, str]:
+    """Return the models installed packages register: entry-point name → ``module:Class``."""
+    return {ep.name: ep.value.strip() for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def check_folders(folders: Sequence[Path]) -> list[Path]:
+    """Return the ``--models`` folders resolved; a non-folder is an :class:`InputError`."""
+    for folder in folders:
+        if not Path(folder).is_dir():
+            raise InputError(folder, None, "--models", "not a folder")
+    return [Path(folder).resolve() for folder in folders]
+
+
+def load_model(name: str, folders: Sequence[Path] = ()) -> type:
+    """Return the process-model class ``name`` (``module:Class``) names.
+
+    ``folders`` are the ``--models`` folders, already checked (:func:`check_folders`).
+    Raise :class:`ModelError` when it is not one of the three sources' models, cannot be
+    loaded, or is not a process model.
+    """
+    module_name, _, class_name = name.partition(":")
+    if module_name == SHIPPED_PACKAGE or module_name.startswith(SHIPPED_PACKAGE + "."):
+        module = _import(module_name, "cannot import")
+    elif name in (registered := registered_models()).values():
+        label = next(key for key, value in registered.items() if value == name)
+        module = _import(module_name, f"entry point {label!r} ({ENTRY_POINT_GROUP}): cannot import")
+    elif (path := _folder_file(module_name, folders)) is not None:
+        module = _load_file(path)
+    else:
+        raise ModelError(_unknown(name, registered, folders))
+    model = getattr(module, class_name, None)
+    if not isinstance(model, type):
+        raise ModelError(f"{module_name} has no class {class_name!r}")
+    for needed in _NEEDED:
+        if not hasattr(model, needed):
+            raise ModelError(f"{name} is not a process model: it lacks {needed!r}")
+    return model
+
+
+def _import(module_name: str, failure: str) -> ModuleType:
+    """Import an installed module; any exception it raises becomes a :class:`ModelError`."""
+    try:
+        return importlib.import_module(module_name)
+    except Exception as exc:  # a plugin's own code may raise anything while it loads
+        raise ModelError(f"{failure} {module_name!r}: {type(exc).__name__}: {exc}") from None
+
+
+def _folder_file(module_name: str, folders: Sequence[Path]) -> Path | None:
+    """Return ``DIR/module_name.py`` of the first folder that has it, if the name is plain."""
+    if not _FOLDER_MODULE.fullmatch(module_name):
+        return None
+    files = (folder / f"{module_name}.py" for folder in folders)
+    return next((path for path in files if path.is_file()), None)
+
+
+def _load_file(path: Path) -> ModuleType:
+    """Load a ``--models`` file by its path, once per process, under a name of its own.
+
+    The module goes into ``sys.modules`` (under a name made from its path, so that it shadows
+    no other module) because dataclasses and type hints look their module up there.
+    """
+    digest = hashlib.sha256(str(path).encode()).hexdigest()[:12]
+    key = f"action_templates_models_{path.stem}_{digest}"
+    if key in sys.modules:
+        return sys.modules[key]
+    spec = importlib.util.spec_from_file_location(key, path)
+    if spec is None or spec.loader is None:
+        raise ModelError(f"cannot load {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[key] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:  # the user's model file may raise anything while it loads
+        del sys.modules[key]
+        raise ModelError(f"cannot load {path}: {type(exc).__name__}: {exc}") from None
+    return module
+
+
+def _unknown(name: str, registered: dict[str, str], folders: Sequence[Path]) -> str:
+    """Return the message for a model found nowhere, saying where models may come from."""
+    plugins = ", ".join(sorted(registered.values())) or "none installed"
+    given = ", ".join(str(f) for f in folders) or "none given"
+    return (
+        f"unknown process model {name!r}: a model is a shipped one ({SHIPPED_PACKAGE}.*), one "
+        f"an installed package registers in the entry-point group {ENTRY_POINT_GROUP!r} "
+        f"({plugins}), or MODULE:Class with MODULE.py in a --models folder ({given}); "
+        f"nothing is imported from the working directory"
+    )
