@@ -161,6 +161,26 @@ def test_a_models_file_that_fails_to_load_is_an_input_error(tmp_path, source, me
     assert message in error.message
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("force_n: Newtons = 5.0", "force_n: float | None = 5.0", "Parameters.force_n must have"),
+        ("force_n: Newtons = 5.0", "force_n: Unknown = 5.0", "NameError"),
+        ("    @dataclass(frozen=True)\n", "", "Parameters must be a dataclass"),
+        ('MEASURES = ("pressed_mm",)', "MEASURES = 3", "MEASURES must be a tuple of names"),
+        ("    def execute(self", "    def run(self", "it lacks 'execute'"),
+    ],
+)
+def test_a_model_that_breaks_the_interface_is_an_input_error(tmp_path, old, new, message):
+    assert old in TAMP
+    (tmp_path / "tamp.py").write_text(TAMP.replace(old, new))
+    path = _template(tmp_path / "mine", "tamp:Tamp")
+    with pytest.raises(InputError) as caught:
+        validate_files([path], model_folders=[tmp_path])
+    assert (caught.value.line, caught.value.field) == (MODEL_LINE, "process_model.model")
+    assert message in caught.value.message
+
+
 def test_only_plain_module_names_are_looked_up_in_a_models_folder(tmp_path: Path):
     (tmp_path / "pkg").mkdir()
     (tmp_path / "pkg" / "tamp.py").write_text(TAMP)

@@ -17,11 +17,13 @@ cannot run code of their choosing by naming a module that lies beside it.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import importlib
 import importlib.util
 import re
 import sys
+import typing
 from collections.abc import Sequence
 from importlib.metadata import entry_points
 from pathlib import Path
@@ -72,10 +74,36 @@ def load_model(name: str, folders: Sequence[Path] = ()) -> type:
     model = getattr(module, class_name, None)
     if not isinstance(model, type):
         raise ModelError(f"{module_name} has no class {class_name!r}")
+    _check_interface(name, model)
+    return model
+
+
+def _check_interface(name: str, model: type) -> None:
+    """Raise :class:`ModelError` unless ``model`` has what the loader and planner use.
+
+    That is ``feasible``, ``execute``, ``MEASURES`` (names) and ``Parameters``, a dataclass
+    whose fields' types are plain classes (YAML values are checked with ``isinstance``).
+    """
     for needed in _NEEDED:
         if not hasattr(model, needed):
             raise ModelError(f"{name} is not a process model: it lacks {needed!r}")
-    return model
+    measures = model.MEASURES
+    if not isinstance(measures, tuple | list) or not all(isinstance(m, str) for m in measures):
+        raise ModelError(f"{name}: MEASURES must be a tuple of names, got {measures!r:.80}")
+    parameters = model.Parameters
+    if not (isinstance(parameters, type) and dataclasses.is_dataclass(parameters)):
+        raise ModelError(f"{name}: Parameters must be a dataclass")
+    try:
+        hints = typing.get_type_hints(parameters)
+    except Exception as exc:  # a plugin's hints may name anything
+        message = f"{name}: cannot read Parameters' types: {type(exc).__name__}: {exc}"
+        raise ModelError(message) from None
+    for field in dataclasses.fields(parameters):
+        if not isinstance(hints.get(field.name), type):
+            raise ModelError(
+                f"{name}: Parameters.{field.name} must have a plain type such as float, int, "
+                f"bool or str, got {hints.get(field.name)!r}"
+            )
 
 
 def _import(module_name: str, failure: str) -> ModuleType:
