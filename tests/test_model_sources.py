@@ -241,6 +241,17 @@ def test_a_model_an_installed_package_registers_is_found(tmp_path, monkeypatch, 
     assert template.model_class.__module__ == "seismic_extras.tamp"
 
 
+def test_an_installed_distributions_entry_point_is_read(tmp_path, installed_plugin):
+    """No monkeypatching: a dist-info beside the package, as pip would write it."""
+    info = tmp_path / "site" / "seismic_extras-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: seismic-extras\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text(f"[{ENTRY_POINT_GROUP}]\ntamp = {installed_plugin}\n")
+    assert registered_models()["tamp"] == installed_plugin
+    path = _template(tmp_path / "mine", installed_plugin)
+    assert validate_files([path]) == ["tamp_site"]
+
+
 def test_an_importable_but_unregistered_package_is_not_imported(tmp_path, installed_plugin):
     path = _template(tmp_path / "mine", installed_plugin)
     with pytest.raises(
