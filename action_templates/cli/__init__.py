@@ -2,7 +2,7 @@
 
 Exit status: 0 success, 1 a fault during a run (some station failed), 2 a bad input file or
 argument, 3 a well-formed input that cannot be carried out, 4 a bug in the project (printed
-with its traceback), 130 interrupted.
+with its traceback), 130 interrupted (Ctrl-C), 143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import ExecutionError, InputError, PlanningError
+from ..execution.interrupts import Interrupted
 from . import campaign, experiment, network, soil, templates
 
 EXIT_FAULT = 1
@@ -56,6 +57,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ExecutionError as exc:
         print(f"failed: {exc}", file=sys.stderr)
         return EXIT_FAULT
+    except Interrupted as exc:  # SIGINT or SIGTERM, the outputs so far written
+        print(exc, file=sys.stderr)
+        return exc.exit_status
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

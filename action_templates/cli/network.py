@@ -5,21 +5,29 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from contextlib import ExitStack
 from pathlib import Path
 
 from ..errors import InputError
 from ..execution.events import StepFinished
+from ..execution.interrupts import Interrupted, interruptible
 from ..execution.network import NetworkRun, deploy_network
+from ..execution.outputs import OutputFolder, check_output_file, plain_name, replacing
 from ..execution.report import write_report
 from ..execution.self_survey import survey_network, write_miniseed
-from ..execution.stationxml import obspy_available, require_obspy, write_stationxml
+from ..execution.stationxml import (
+    check_stationxml,
+    obspy_available,
+    require_obspy,
+    write_stationxml,
+)
 from ..network.layout import load_layout
 from ..planning.pddl import write_pddl
-from ..planning.planner import plan_network
+from ..planning.planner import NetworkPlan, plan_network
 from ..plots import plot_network_map
 from ..survey.run import SurveyResult
 from ..survey.sensor import GeophoneSensor
-from ..templates.registry import load_registry
+from ..templates.registry import Registry, load_registry
 from .templates import add_templates_option
 
 
@@ -50,14 +58,18 @@ def register(commands: argparse._SubParsersAction) -> None:
             "DIR/recording.rrd (open it with 'rerun DIR/recording.rrd'). With a survey in the "
             "layout (and ObsPy), the sources then fire and the report adds the seismic "
             "self-survey. Exit 0 when every station meets its checks, 1 when some failed or "
-            "was judged good wrongly, 2 for a bad file, 3 for a layout that cannot be "
-            "deployed."
+            "was judged good wrongly, 2 for a bad file or output folder, 3 for a layout that "
+            "cannot be deployed, 4 for a bug, 130 (143) when stopped by Ctrl-C (SIGTERM): the "
+            "outputs then hold the run so far, and report.json is rewritten after every station."
         ),
     )
     deploy.add_argument("layout", type=Path, metavar="LAYOUT.yaml")
     deploy.add_argument("--out", type=Path, metavar="DIR", help="output folder (out/NAME)")
     deploy.add_argument("--seed", type=int, help="seed of the run (default: the layout's)")
     deploy.add_argument("--no-record", action="store_true", help="write no rerun recording")
+    deploy.add_argument(
+        "--force", action="store_true", help="write into an output folder that is not empty"
+    )
     deploy.add_argument(
         "--stationxml",
         type=Path,
@@ -132,10 +144,11 @@ def _report_user_templates(registry, plan) -> None:
 
 
 def run_deploy_network(args: argparse.Namespace) -> int:
-    """Plan, deploy, report; a bug stops the run after the report of what it reached."""
+    """Plan, deploy, report; a bug or a signal stops the run after the report of what it
+    reached."""
     layout = load_layout(args.layout)
-    registry = load_registry(args.templates, args.models)
-    # Everything StationXML and the survey need is checked before any simulation.
+    registry = load_registry(args.templates)
+    # Everything StationXML, the survey and the outputs need is checked before any simulation.
     if args.stationxml and layout.origin is None:
         raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")
     if args.waveforms and layout.survey is None:
@@ -151,9 +164,29 @@ def run_deploy_network(args: argparse.Namespace) -> int:
         print(
             "warning: no self-survey: it needs ObsPy (pip install -e '.[seismo]')", file=sys.stderr
         )
-    plan = plan_network(layout, registry)
-    out = args.out or Path("out") / layout.name
-    out.mkdir(parents=True, exist_ok=True)
+    out = args.out or Path("out") / plain_name(layout.name, layout.path, "name")
+    with ExitStack() as folders:
+        folders.enter_context(OutputFolder(out, args.force))
+        if args.waveforms:
+            folders.enter_context(OutputFolder(args.waveforms, args.force, "--waveforms"))
+        if args.stationxml:
+            check_output_file(args.stationxml, "--stationxml")
+        plan = plan_network(layout, registry)
+        if args.stationxml:
+            check_stationxml(plan, sensor)
+        return _deploy(args, plan, registry, out, sensor, surveying)
+
+
+def _deploy(
+    args: argparse.Namespace,
+    plan: NetworkPlan,
+    registry: Registry,
+    out: Path,
+    sensor: GeophoneSensor | None,
+    surveying: bool,
+) -> int:
+    """Deploy a checked plan into a checked folder; write and print what it gave."""
+    layout = plan.layout
     print(f"network {layout.name}: {len(plan.receivers)} receivers, {len(plan.steps)} steps")
     _report_user_templates(registry, plan)
     observers = [_progress(len(plan.steps))]
@@ -163,24 +196,30 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     recorder = None if args.no_record else RerunRecorder(out / "recording.rrd", layout.name)
     if recorder is not None:
         observers.append(recorder)
-    try:
-        run = deploy_network(plan, registry, args.seed, observers, out)
-    except BaseException as exc:  # a bug or Ctrl-C: write what the run reached, then stop
-        run = getattr(exc, "partial_run", None)
-        if run is not None:
-            _write_outputs(run, out, None, None, None)
-        raise
-    finally:
-        if recorder is not None:
-            recorder.close()
-    try:
-        survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
-    except Exception:  # a bug in the survey: keep the deployment's report, then stop
-        _write_outputs(run, out, args.stationxml, sensor, None)
-        raise
-    written = _write_outputs(run, out, args.stationxml, sensor, survey)
-    if survey is not None and args.waveforms:
-        written += write_miniseed(survey, run, sensor, args.waveforms)
+    run = None
+    with interruptible():
+        try:
+            run = deploy_network(
+                plan, registry, args.seed, observers, out, lambda r: write_report(r, out)
+            )
+            survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
+        except BaseException as exc:  # a bug or a signal: write what the run reached, then stop
+            run = run or getattr(exc, "partial_run", None)
+            if recorder is not None:
+                recorder.close()
+            if run is not None:
+                _interrupted_in_survey(run, exc)
+                _write_outputs(run, out, args.stationxml, sensor, None)
+                if isinstance(exc, Interrupted):
+                    where = run.error.removeprefix(f"interrupted by {exc.signal_name}")
+                    exc.detail = f"{where.strip()}; the run so far is in {out}"
+            raise
+        finally:
+            if recorder is not None:
+                recorder.close()
+        written = _write_outputs(run, out, args.stationxml, sensor, survey)
+        if survey is not None and args.waveforms:
+            written += write_miniseed(survey, run, sensor, args.waveforms)
     if survey is not None and survey.poorly_coupled:
         print("poorly coupled by the survey's amplitudes: " + ", ".join(survey.poorly_coupled))
     for station in run.stations.values():
@@ -194,6 +233,14 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     return 0 if run.ok else 1
 
 
+def _interrupted_in_survey(run: NetworkRun, exc: BaseException) -> None:
+    """Note in a finished deployment a signal that stopped its self-survey."""
+    if run.state == "complete" and isinstance(exc, KeyboardInterrupt):
+        run.state = "interrupted"
+        run.interrupted_by = getattr(exc, "signal_name", "SIGINT")
+        run.error = f"interrupted by {run.interrupted_by} in the self-survey"
+
+
 def _write_outputs(
     run: NetworkRun,
     out: Path,
@@ -201,9 +248,11 @@ def _write_outputs(
     sensor: GeophoneSensor | None,
     survey: SurveyResult | None,
 ) -> list[Path]:
-    """Write the report, the map and (if asked) StationXML; return the paths."""
+    """Write the report, the map and (if asked) StationXML, each atomically; return the
+    paths."""
     json_path, md_path = write_report(run, out, survey)
-    plot_network_map(run, out / "map.png")
+    with replacing(out / "map.png") as temporary:
+        plot_network_map(run, temporary)
     written = [json_path, md_path, out / "map.png"]
     if stationxml and sensor is not None:
         written.append(write_stationxml(run, stationxml, sensor))

@@ -14,14 +14,16 @@ A fault of the simulated world during a step (:class:`~..errors.ExecutionError`)
 station, recorded, and the run goes on with the next. Any other exception is a bug: it is
 noted in ``NetworkRun.error`` and propagates (with the run as its ``partial_run``), so that
 the caller can write what the run had reached and then stop with the traceback; so does an
-interruption (Ctrl-C).
+interruption (Ctrl-C, SIGTERM: :class:`~.interrupts.Interrupted`), noted with the step it
+stopped at. After every finished station the run is handed to a ``checkpoint`` (the CLI
+rewrites report.json), so a run killed outright still leaves what it measured.
 """
 
 from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from functools import cache
@@ -94,6 +96,13 @@ class NetworkRun:
     error: str = ""
     #: When the run's clock started, UTC: the layout's start_time, else the wall clock.
     start_time: datetime = field(default_factory=lambda: datetime.now(UTC).replace(microsecond=0))
+    seed: int = 0
+    #: "running" until the run ends, then "complete", "interrupted" or "error" (a bug).
+    state: str = "running"
+    #: The step being run (its number from 1, its action) or, between steps, the last one.
+    step: tuple[int, str] | None = None
+    #: The signal that interrupted the run (SIGINT, SIGTERM), if one did.
+    interrupted_by: str = ""
 
     @property
     def ok(self) -> bool:
@@ -147,6 +156,7 @@ def network_robot(plan: NetworkPlan, registry: Registry, seed: int) -> Robot:
 
 
 def _stations(plan: NetworkPlan) -> dict[str, StationOutcome]:
+    """Return every receiver's outcome before the run: planned, at its site, not built."""
     layout, terrain = plan.layout, plan.terrain
     stations = {}
     for placed in plan.receivers:
@@ -170,28 +180,45 @@ def deploy_network(
     seed: int | None = None,
     observers: Sequence[Observer] = (),
     output_dir: Path | None = None,
+    checkpoint: Callable[[NetworkRun], None] | None = None,
 ) -> NetworkRun:
     """Run ``plan`` on a simulated rover; return what happened at every station.
 
-    Steps that write files (camera images) write them into ``output_dir``.
+    Steps that write files (camera images) write them into ``output_dir``; ``checkpoint``
+    is called with the run after every finished station.
     """
     seed = plan.layout.seed if seed is None else seed
-    run = NetworkRun(plan, stations=_stations(plan))
+    run = NetworkRun(plan, stations=_stations(plan), seed=seed)
     if plan.layout.start_time is not None:
         run.start_time = plan.layout.start_time
     robot = network_robot(plan, registry, seed)
     executor = Executor(registry, robot, plan.sites, plan.settings, observers, output_dir)
     try:
-        _run(plan, registry, executor, run)
+        _run(plan, registry, executor, run, checkpoint)
+        run.state = "complete"
     except BaseException as exc:  # a bug, or Ctrl-C: say so in the run, then let it propagate
-        interrupted = isinstance(exc, KeyboardInterrupt)
-        run.error = "interrupted" if interrupted else f"{type(exc).__name__}: {exc}"
+        _stopped(run, exc)
         exc.partial_run = run  # type: ignore[attr-defined]  # for the caller's report
         raise
     finally:
         executor.emit(RunDone(robot.time_s, run.ok, run.error))
         robot.close()
     return run
+
+
+def _stopped(run: NetworkRun, exc: BaseException) -> None:
+    """Note in ``run`` why and where it stopped short."""
+    where = f" at step {run.step[0]} ({run.step[1]})" if run.step else ""
+    if isinstance(exc, KeyboardInterrupt):
+        run.state = "interrupted"
+        run.interrupted_by = getattr(exc, "signal_name", "SIGINT")
+        run.error = f"interrupted by {run.interrupted_by}{where}"
+    else:
+        run.state = "error"
+        run.error = f"{type(exc).__name__}: {exc}{where}"
+    for station in run.stations.values():
+        if not station.ok and not station.failure:
+            station.failure = f"not deployed: the run stopped{where}"
 
 
 def _station_of(by_name: dict[str, StationOutcome], step: PlannedStep) -> StationOutcome | None:
@@ -203,7 +230,13 @@ def _station_of(by_name: dict[str, StationOutcome], step: PlannedStep) -> Statio
     return None
 
 
-def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: NetworkRun) -> None:
+def _run(
+    plan: NetworkPlan,
+    registry: Registry,
+    executor: Executor,
+    run: NetworkRun,
+    checkpoint: Callable[[NetworkRun], None] | None,
+) -> None:
     executor.announce(plan.steps, plan)
     goals = plan.station_goals
     by_name: dict[str, StationOutcome] = {}  # a station's geophone and site -> the station
@@ -222,6 +255,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
             continue
         if not step.action.applicable(state):
             continue  # an earlier failure left the rover elsewhere
+        run.step = (index + 1, step.name)
         result, state = executor.run_step(index, step, state)
         index += 1
         run.steps.append(result)
@@ -236,7 +270,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
                 station.deployed_s = executor.robot.time_s
                 # Released, settled and checked: it leaves the dynamic simulation.
                 executor.robot.scene.freeze(station.geophone)
-                executor.emit(StationDone(executor.robot.time_s, station))
+                _station_done(executor, station, run, checkpoint)
             continue
         station.failure = f"{result.action}: {result.message}" + "".join(
             f"; failed {check}" for check in result.failed
@@ -257,7 +291,7 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
         if recovery is None or result.fault:
             given_up.add(station.name)
             state = _abandon(state, station, executor.robot, plan.initial)
-            executor.emit(StationDone(executor.robot.time_s, station))
+            _station_done(executor, station, run, checkpoint)
             continue
         station.attempts += 1
         tried[station.name] = []
@@ -265,6 +299,18 @@ def _run(plan: NetworkPlan, registry: Registry, executor: Executor, run: Network
     for station in run.stations.values():
         if not station.ok and not station.failure:
             station.failure = "not deployed: the plan ended before its goal"
+
+
+def _station_done(
+    executor: Executor,
+    station: StationOutcome,
+    run: NetworkRun,
+    checkpoint: Callable[[NetworkRun], None] | None,
+) -> None:
+    """Tell the observers a station is finished, then hand the run to ``checkpoint``."""
+    executor.emit(StationDone(executor.robot.time_s, station))
+    if checkpoint is not None:
+        checkpoint(run)
 
 
 def _record(station: StationOutcome, result: StepResult, robot: Robot, layout: Layout) -> None:

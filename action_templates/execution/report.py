@@ -6,7 +6,10 @@ sightings, and the arm's kinematics) with its 95 % ellipse, and the simulator's 
 it; the distances to every source (planned, as-built, error, true error), the 95 % bound on
 the distance errors the verdict used, the IMU tilt, the depth, the attempts, and why it
 failed if it did. A station the rover judged good whose true distance error exceeds the
-tolerance is flagged ``undetected``, and the run is then not OK.
+tolerance is flagged ``undetected``, and the run is then not OK. The run's seed and its
+state are recorded: ``running`` in a report rewritten after each station (what a run killed
+outright leaves), ``complete``, ``interrupted`` (by which signal, at which step) or
+``error``. Both files are written atomically.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from ..network.sites import distance_sigma
 from ..robot.localisation import ellipse_95
 from ..survey.run import SurveyResult
 from .network import NetworkRun
+from .outputs import write_text
 
 
 def _round(values, digits: int = 4):
@@ -168,6 +172,15 @@ def report_dict(run: NetworkRun, survey: SurveyResult | None = None) -> dict[str
             "tilt_deg": layout.tolerances.tilt_deg,
             "max_slope_deg": layout.tolerances.max_slope_deg,
         },
+        "seed": run.seed,
+        "state": run.state,
+        "interrupted": None
+        if not run.interrupted_by
+        else {
+            "signal": run.interrupted_by,
+            "step": run.step[0] if run.step else None,
+            "action": run.step[1] if run.step else None,
+        },
         "ok": run.ok,
         "error": run.error,
         "stations": stations,
@@ -192,11 +205,10 @@ def report_dict(run: NetworkRun, survey: SurveyResult | None = None) -> dict[str
 def write_report(
     run: NetworkRun, out: Path, survey: SurveyResult | None = None
 ) -> tuple[Path, Path]:
-    """Write ``report.json`` and ``report.md`` into ``out``."""
+    """Write ``report.json`` and ``report.md`` into ``out`` (atomically)."""
     out.mkdir(parents=True, exist_ok=True)
     data = report_dict(run, survey)
-    json_path = out / "report.json"
-    json_path.write_text(json.dumps(data, indent=1), encoding="utf-8")
+    json_path = write_text(out / "report.json", json.dumps(data, indent=1))
     lines = [
         f"# As-built report: {data['network']}",
         "",
@@ -204,7 +216,10 @@ def write_report(
         f"Body: {data['body']}; end effector: {data['end_effector']}; controller: "
         f"{data['controller']}; tolerances: distance {data['tolerances']['distance_m']} m, "
         f"tilt {data['tolerances']['tilt_deg']}°. Result: **{'OK' if data['ok'] else 'FAILED'}**"
-        + (f" ({data['error']})" if data["error"] else ""),
+        + (f" ({data['error']})" if data["error"] else "")
+        + f"; seed {data['seed']}"
+        + ("" if data["state"] == "complete" else f"; run state: {data['state']}")
+        + ".",
         "",
         "| station | soil | slope ° | as-built x, y, z (m) | true x, y, z (m) "
         "| distance errors (m) | 95 % bound (true) m | 95 % ellipse mm | tilt ° (true) "
@@ -247,8 +262,7 @@ def write_report(
     lines += ["", f"Route: {data['route_m']} m. Steps run: {len(data['plan'])}."]
     if data["survey"] is not None:
         lines += _survey_lines(data["survey"])
-    md_path = out / "report.md"
-    md_path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    md_path = write_text(out / "report.md", "\n".join(lines) + "\n")
     return json_path, md_path
 
 

@@ -18,19 +18,29 @@ velocity transducer, H(s) = S s² / (s² + 2 h ω₀ s + ω₀²) (two zeros at 
 frequency, and the digitiser's gain (counts/V); the values come from the geophone's
 object-class file. The emplacement (tilt, depth, attempts, the simulator's truth) goes into
 comments.
+
+What can fail on the inputs is checked before the run: :func:`check_stationxml` builds the
+network from the planned sites and validates it against the FDSN schema, so a layout whose
+stations cannot be StationXML is refused before any simulation. The file is written
+atomically.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import io
 import math
+from dataclasses import replace
 from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
 from ..errors import ExecutionError, InputError
+from ..planning.planner import NetworkPlan
+from ..soil.feme import SPIKE_LENGTH_M
 from ..survey.sensor import GeophoneSensor
-from .network import NetworkRun
+from .network import NetworkRun, _stations
+from .outputs import replacing
 
 BODY_RADIUS_M = {"moon": 1_737_400.0, "mars": 3_389_500.0, "earth": 6_371_000.0}
 
@@ -113,6 +123,43 @@ def _response(sensor: GeophoneSensor):
 
 def write_stationxml(run: NetworkRun, path: Path, sensor: GeophoneSensor) -> Path:
     """Write the deployed stations of ``run`` to ``path``; raise if ObsPy is missing."""
+    inventory = _inventory(run, sensor)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with replacing(path) as temporary:
+        inventory.write(str(temporary), format="STATIONXML", validate=True)
+    return path
+
+
+def check_stationxml(plan: NetworkPlan, sensor: GeophoneSensor) -> None:
+    """Raise :class:`InputError` (naming the layout) unless the plan's stations, as if
+    built at their sites to the spike's depth, make StationXML the FDSN schema accepts."""
+    stations = {
+        name: replace(
+            s,
+            as_built_xyz=(*s.site_xyz[:2], s.site_xyz[2] - SPIKE_LENGTH_M),
+            depth_m=SPIKE_LENGTH_M,
+            deployed_s=0.0,
+        )
+        for name, s in _stations(plan).items()
+    }
+    inventory = _inventory(NetworkRun(plan, stations=stations), sensor)
+    from obspy.io.stationxml.core import validate_stationxml
+
+    buffer = io.BytesIO()
+    inventory.write(buffer, format="STATIONXML")
+    buffer.seek(0)
+    valid, errors = validate_stationxml(buffer)
+    if not valid:
+        raise InputError(
+            plan.layout.path,
+            None,
+            "origin",
+            f"the stations would not make valid StationXML: {str(errors[0])[:200]}",
+        )
+
+
+def _inventory(run: NetworkRun, sensor: GeophoneSensor):
+    """Return the ObsPy Inventory of the deployed stations of ``run``."""
     require_obspy()
     from obspy import UTCDateTime
     from obspy.core.inventory import Channel, Comment, Equipment, Inventory, Network, Site, Station
@@ -183,7 +230,4 @@ def write_stationxml(run: NetworkRun, path: Path, sensor: GeophoneSensor) -> Pat
         start_date=start,
         description=f"{layout.name} on the {origin['body']}, as built by action-templates",
     )
-    inventory = Inventory(networks=[network], source="action-templates")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    inventory.write(str(path), format="STATIONXML", validate=True)
-    return path
+    return Inventory(networks=[network], source="action-templates")

@@ -10,15 +10,24 @@ release; camera images a step took; each finished station as built, with its sou
 lines and tilt. A blueprint lays it out: the 3-D scene beside the time series and the log.
 Open it with ``rerun FILE.rrd``. Any run can be recorded: a network, one geophone, or the
 insertion experiment (:meth:`RerunRecorder.log_trace`).
+
+The stream goes to a segment file beside the recording (``.NAME-part-*.rrd``). After each
+finished station, and at the end, the segment is closed (with its footer) and merged into
+the recording, which is replaced atomically: the recording always verifies and holds
+everything up to the last station finished, even after a run killed outright (which leaves
+its last, unfinished segment beside it).
 """
 
 from __future__ import annotations
 
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from rerun.chunk import RrdReader
 
 from ..execution.events import (
     Event,
@@ -29,8 +38,10 @@ from ..execution.events import (
     StepFinished,
     StepStarted,
 )
+from ..execution.outputs import replacing
 
 TIMELINE = "sim_time"
+APPLICATION = "action-templates"
 
 
 def blueprint() -> rrb.Blueprint:
@@ -55,9 +66,13 @@ class RerunRecorder:
 
     def __init__(self, path: Path, recording_id: str | None = None) -> None:
         self.path = Path(path)
-        self.stream = rr.RecordingStream("action-templates", recording_id=recording_id)
+        self.stream = rr.RecordingStream(APPLICATION, recording_id=recording_id)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.stream.save(str(self.path), default_blueprint=blueprint())
+        self._part = self._new_part()
+        self._parts: list[Path] = []  # closed segments not yet merged into the recording
+        self._merged = False  # whether the file at ``path`` is this recorder's
+        self.stream.save(str(self._part))
+        self.stream_id = self.stream.get_recording_id()
         self.plan = None
         self._built: dict[str, tuple[list[float], str, bool]] = {}
 
@@ -80,6 +95,7 @@ class RerunRecorder:
             self._log_series(event.series)
         elif isinstance(event, StationDone):
             self._station_done(event.station)
+            self.checkpoint()
         elif isinstance(event, RunDone):
             text = f"done: ok = {event.ok}" + (f" ({event.error})" if event.error else "")
             self.stream.log("log", rr.TextLog(text, level="INFO" if event.ok else "WARN"))
@@ -250,12 +266,46 @@ class RerunRecorder:
                 static=True,
             )
 
+    def _new_part(self) -> Path:
+        """Return a fresh segment file's path beside the recording."""
+        fd, name = tempfile.mkstemp(
+            dir=self.path.parent, prefix=f".{self.path.stem}-part-", suffix=".rrd"
+        )
+        os.close(fd)
+        return Path(name)
+
+    def checkpoint(self) -> None:
+        """Close the segment so far and merge it into the recording; go on in a new one."""
+        self.stream.flush()
+        self._parts.append(self._part)
+        self._part = self._new_part()
+        self.stream.save(str(self._part))
+        self._merge()
+
+    def _merge(self) -> None:
+        """Replace the recording by itself followed by the closed segments, which go."""
+        sources = [self.path] if self._merged else []
+        sources += [part for part in self._parts if part.stat().st_size > 0]
+        with replacing(self.path) as temporary:
+            merged = rr.RecordingStream(APPLICATION, recording_id=self.stream_id)
+            merged.save(str(temporary), default_blueprint=blueprint())
+            for source in sources:
+                merged.send_chunks(RrdReader(str(source)).stream())
+            merged.flush()
+            merged.disconnect()
+        self._merged = True
+        for part in self._parts:
+            part.unlink(missing_ok=True)
+        self._parts.clear()
+
     def close(self) -> None:
-        """Flush and close the file (idempotent)."""
+        """Close the last segment and merge it into the recording (idempotent)."""
         if self.stream is not None:
             self.stream.flush()
             self.stream.disconnect()
             self.stream = None
+            self._parts.append(self._part)
+            self._merge()
 
 
 SERIES_PATHS = (
@@ -269,8 +319,6 @@ SERIES_PATHS = (
 
 def read_series(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Read the scalar time series of a recording back: entity path -> (time s, values)."""
-    from rerun.chunk import RrdReader
-
     store = RrdReader(str(path)).stream().collect()
     series: dict[str, list[tuple[float, float]]] = {}
     for chunk in store.stream().to_chunks():

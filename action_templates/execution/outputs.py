@@ -1,0 +1,135 @@
+"""Output folders and files: checked before a run, written atomically, never through a link.
+
+An output folder is checked before any work: a path that exists and is not a folder, a
+folder that cannot be created or written, one with too little free space, and one that is
+not empty (unless forced) are refused as input errors naming the path. While a run writes
+into it, the folder is locked, so a second run into the same folder is refused too. Every
+file is written under a fresh temporary name beside its final one and then renamed onto it
+(``os.replace``): a run killed while writing leaves the old file or the new one, never a
+truncated one, and a symbolic link planted at the final name is replaced, not followed.
+Names that come from files (a layout's ``name``) must be one plain path component.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from ..errors import InputError
+
+#: An output folder needs at least this much free space, bytes.
+MIN_FREE_BYTES = 16 * 1024 * 1024
+LOCK_NAME = ".lock"
+
+
+def plain_name(name: str, file: str | Path, field: str) -> str:
+    """Return ``name`` if it can be a file or folder name inside another folder (no
+    separator, not ``.`` or ``..``, no NUL); raise :class:`InputError` otherwise."""
+    bad = not name or name in {".", ".."} or any(c in name for c in "/\\\0")
+    if bad or os.path.isabs(name) or len(name.encode()) > 200:
+        raise InputError(file, None, field, f"{name[:60]!r} cannot name an output folder")
+    return name
+
+
+def _cannot(path: Path, option: str, why: str) -> InputError:
+    return InputError(path, None, option, why)
+
+
+class OutputFolder:
+    """A checked, locked output folder; use as a context manager (the lock is released on
+    exit)."""
+
+    def __init__(self, path: Path, force: bool = False, option: str = "--out") -> None:
+        self.path = Path(path)
+        self.option = option
+        if self.path.exists() and not self.path.is_dir():
+            raise _cannot(self.path, option, "exists and is not a folder")
+        if self.path.is_dir() and not force and any(self.path.iterdir()):
+            raise _cannot(
+                self.path, option, "is not empty: choose another folder, or --force to overwrite"
+            )
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            check_writable(self.path, option)
+            self._lock = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW)
+        except OSError as exc:
+            raise _cannot(self.path, option, f"cannot be written: {exc.strerror}") from None
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(self._lock)
+            raise _cannot(self.path, option, "another run is writing into it") from None
+
+    def __enter__(self) -> OutputFolder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Remove the lock file and release the lock (idempotent)."""
+        if self._lock >= 0:
+            (self.path / LOCK_NAME).unlink(missing_ok=True)
+            os.close(self._lock)
+            self._lock = -1
+
+
+def check_writable(folder: Path, option: str) -> None:
+    """Raise :class:`InputError` unless a file can be written in ``folder`` and it has at
+    least :data:`MIN_FREE_BYTES` free."""
+    try:
+        free = shutil.disk_usage(folder).free
+        with tempfile.TemporaryFile(dir=folder) as probe:
+            probe.write(b"probe")
+            probe.flush()
+    except OSError as exc:
+        raise _cannot(folder, option, f"cannot be written: {exc.strerror}") from None
+    if free < MIN_FREE_BYTES:
+        raise _cannot(folder, option, f"has only {free / 1e6:.1f} MB free (needs 16 MB)")
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """Raise :class:`InputError` unless ``path`` can be written as a file (its folder made)."""
+    if path.is_dir():
+        raise _cannot(path, option, "is a folder, not a file")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise _cannot(path, option, f"cannot be written: {exc.strerror}") from None
+    check_writable(path.parent, option)
+
+
+@contextmanager
+def replacing(path: Path) -> Iterator[Path]:
+    """Yield a fresh temporary path beside ``path``; when the block ends without an
+    exception, rename it onto ``path`` (atomically; a link there is replaced), else remove
+    it. A failure to write is an :class:`InputError` naming ``path``."""
+    path = Path(path)
+    try:
+        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}-", suffix=path.suffix)
+        os.close(fd)
+    except OSError as exc:
+        raise _cannot(path, "output", f"cannot be written: {exc.strerror}") from None
+    temporary = Path(name)
+    try:
+        yield temporary
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(temporary, 0o666 & ~mask)
+        os.replace(temporary, path)
+    except OSError as exc:
+        raise _cannot(path, "output", f"cannot be written: {exc.strerror}") from None
+    finally:
+        temporary.unlink(missing_ok=True)
+
+
+def write_text(path: Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; return ``path``."""
+    with replacing(path) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+    return Path(path)
