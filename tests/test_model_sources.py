@@ -189,9 +189,21 @@ def test_only_plain_module_names_are_looked_up_in_a_models_folder(tmp_path: Path
         validate_files([path], model_folders=[tmp_path])
 
 
-def test_a_models_option_that_is_not_a_folder_is_refused(tmp_path: Path, capsys):
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["templates", "list"],
+        ["templates", "show", "insert"],
+        ["templates", "validate", str(EXAMPLE_MODELS)],
+        ["plan", str(PROJECT_ROOT / "worlds" / "apollo14_ase.yaml")],
+        ["deploy-network", str(PROJECT_ROOT / "worlds" / "apollo14_ase.yaml"), "--no-record"],
+        ["deploy-one", "--soil", "martian_simulant"],
+    ],
+)
+def test_every_command_with_templates_passes_its_models_folders_on(tmp_path, capsys, command):
+    """A --models that is not a folder is refused: so each command hands it to the loader."""
     missing = tmp_path / "nowhere"
-    assert main(["templates", "list", "--models", str(missing)]) == 2
+    assert main([*command, "--models", str(missing)]) == 2
     assert capsys.readouterr().err == f"{missing}: --models: not a folder\n"
 
 

@@ -147,7 +147,7 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     """Plan, deploy, report; a bug or a signal stops the run after the report of what it
     reached."""
     layout = load_layout(args.layout)
-    registry = load_registry(args.templates)
+    registry = load_registry(args.templates, args.models)
     # Everything StationXML, the survey and the outputs need is checked before any simulation.
     if args.stationxml and layout.origin is None:
         raise InputError(layout.path, None, "origin", "--stationxml needs an origin in the layout")
