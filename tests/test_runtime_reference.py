@@ -78,12 +78,8 @@ def test_arm_terms_and_torques_match_the_reference(clay, held):
 
 
 TRACES = [
-    ("clay_particles", "impedance", 0.07),
-    ("clay_particles", "impedance_ff", 0.07),
-    ("clay_particles", "impedance_aff", 0.07),
-    ("clay_particles", "state_space", 0.07),
-    ("basalt_rocks", "impedance_aff", 0.09),
-    ("basalt_rocks", "state_space", 0.09),
+    (soil, controller, float(depth))
+    for soil, controller, depth in (str(k).split("/") for k in REFERENCE["insertions"])
 ]
 
 

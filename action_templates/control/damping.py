@@ -15,13 +15,19 @@ Compiled with numba (cached on disk) for the 1 kHz loop; callable from Python al
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from .small_linalg import cholesky, cholesky_solve, lower_inverse, symmetric_eigen
+from .small_linalg import (
+    cholesky,
+    cholesky_solve,
+    lower_inverse,
+    product,
+    symmetric_eigen,
+    symmetric_product,
+)
+from .state import unpack
 
 Vector = NDArray[np.float64]
 
@@ -100,13 +106,7 @@ def operational_inertia(
         raise ValueError("the joint-space inertia is not positive definite")
     mobility_t = np.empty((dof, n))
     cholesky_solve(factor, jacobian.T, mobility_t)
-    mobility = np.empty((n, n))  # J M⁻¹ Jᵀ
-    for i in range(n):
-        for j in range(i, n):
-            total = 0.0
-            for k in range(dof):
-                total += jacobian[i, k] * mobility_t[k, j]
-            mobility[i, j] = mobility[j, i] = total
+    mobility = symmetric_product(jacobian, mobility_t)  # J M⁻¹ Jᵀ
     root = np.empty((n, n))
     regular = cholesky(mobility, root)
     if regular:
@@ -120,14 +120,29 @@ def operational_inertia(
         return mobility_t, inertia, np.zeros((n, n)), np.zeros((n, n)), False
     inverse = np.empty((n, n))
     lower_inverse(root, inverse)
-    inertia = np.empty((n, n))  # L⁻ᵀ L⁻¹, L⁻¹ lower triangular
-    for i in range(n):
-        for j in range(i, n):
-            total = 0.0
-            for k in range(j, n):
-                total += inverse[k, i] * inverse[k, j]
-            inertia[i, j] = inertia[j, i] = total
+    inertia = symmetric_product(inverse.T, inverse)  # L⁻ᵀ L⁻¹
     return mobility_t, inertia, inverse.T, root.T, True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def refresh_task_inertia(
+    state: Vector, design: Vector, dof: int
+) -> tuple[bool, Vector, Vector, bool]:
+    """Recompute M⁻¹ Jᵀ and Λ into ``design`` (:class:`TaskInertia`) from a packed arm state
+    when :func:`needs_redesign` says so, and remember the joint angles; return whether it
+    did, Λ's factor F and F⁻¹ (:func:`operational_inertia`), and whether the arm is regular."""
+    q, _, _, _, _, _, jacobian, mass_matrix = unpack(state, dof)
+    design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
+    if not needs_redesign(q, design_q):
+        empty = np.zeros((0, 0))
+        return False, empty, empty, True
+    fresh_mobility_t, fresh_inertia, factor, factor_inverse, regular = operational_inertia(
+        jacobian, mass_matrix
+    )
+    mobility_t[:] = fresh_mobility_t
+    inertia[:] = fresh_inertia
+    design_q[:] = q
+    return True, factor, factor_inverse, regular
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -142,40 +157,11 @@ def damping_from_factor(
 ) -> Vector:
     """Return D for Λ = F Fᵀ (module doc); ``modes`` (orthogonal, n × n) is a warm start for
     the eigenvectors U and leaves holding them."""
-    n = stiffness.shape[0]
-    scaled = np.empty((n, n))  # K F⁻ᵀ
-    for a in range(n):
-        for j in range(n):
-            total = 0.0
-            for b in range(n):
-                total += stiffness[a, b] * factor_inverse[j, b]
-            scaled[a, j] = total
-    reduced = np.empty((n, n))  # F⁻¹ K F⁻ᵀ
-    for i in range(n):
-        for j in range(i, n):
-            total = 0.0
-            for a in range(n):
-                total += factor_inverse[i, a] * scaled[a, j]
-            reduced[i, j] = reduced[j, i] = total
-    eigenvalues = symmetric_eigen(reduced, modes)
-    shape = np.empty((n, n))  # F U
-    for i in range(n):
-        for k in range(n):
-            total = 0.0
-            for a in range(n):
-                total += factor[i, a] * modes[a, k]
-            shape[i, k] = total
-    gains = np.empty(n)
-    for k in range(n):
-        gains[k] = 2.0 * ratio * math.sqrt(max(eigenvalues[k], 0.0))
-    damping = np.empty((n, n))
-    for i in range(n):
-        for j in range(i, n):
-            total = 0.0
-            for k in range(n):
-                total += shape[i, k] * shape[j, k] * gains[k]
-            damping[i, j] = damping[j, i] = total
-    return damping
+    reduced = symmetric_product(factor_inverse, product(stiffness, factor_inverse.T))
+    eigenvalues = symmetric_eigen(reduced, modes)  # F⁻¹ K F⁻ᵀ = U diag(λ) Uᵀ
+    shape = product(factor, modes)  # F U
+    gains = 2.0 * ratio * np.sqrt(np.maximum(eigenvalues, 0.0))
+    return symmetric_product(shape * gains, shape.T)  # F U diag(2ξ√λ) Uᵀ Fᵀ
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -30,13 +30,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import (
-    TaskInertia,
-    damping_from_factor,
-    design_parts,
-    needs_redesign,
-    operational_inertia,
-)
+from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .geometry import orientation_error
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -74,21 +68,20 @@ class ImpedanceGains:
 
 @numba.njit(cache=True, error_model="numpy")
 def task_torque(
-    jacobian: Vector,
-    bias_torque: Vector,
-    q: Vector,
-    dq: Vector,
+    state: Vector,
+    design: Vector,
     wrench: Vector,
-    inertia: Vector,
-    mobility_t: Vector,
     posture: Vector,
     nullspace_stiffness: float,
     nullspace_damping: float,
 ) -> Vector:
     """Return τ = Jᵀ f + Nᵀ (k (q₀ − q) − d q̇) + τ_bias for a task wrench f (N, N·m), with
-    the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ (``mobility_t`` is
-    M⁻¹ Jᵀ): Nᵀ h = h − Jᵀ Λ (M⁻¹ Jᵀ)ᵀ h."""
-    n, dof = jacobian.shape
+    the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ: Nᵀ h = h − Jᵀ Λ
+    (M⁻¹ Jᵀ)ᵀ h; the arm from its packed ``state``, Λ and M⁻¹ Jᵀ from ``design``."""
+    dof = posture.size
+    q, dq, _, _, _, bias_torque, jacobian, _ = unpack(state, dof)
+    _, mobility_t, inertia, _, _ = design_parts(design, dof)
+    n = jacobian.shape[0]
     torque = np.empty(dof)  # h, then + τ_bias + Jᵀ (f − Λ (M⁻¹ Jᵀ)ᵀ h)
     for k in range(dof):
         torque[k] = nullspace_stiffness * (posture[k] - q[k]) - nullspace_damping * dq[k]
@@ -127,8 +120,8 @@ def impedance_torque(
     warm start for the next design) in ``design`` (:class:`~.damping.TaskInertia`) are
     refreshed in place when a joint has moved over :data:`~.damping.REDESIGN_RAD`."""
     dof = posture.size
-    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
-    design_q, mobility_t, inertia, damping, modes = design_parts(design, dof)
+    _, _, position, orientation, twist, _, _, _ = unpack(state, dof)
+    _, _, inertia, damping, modes = design_parts(design, dof)
     stiffness, damping_ratio = gains[:6], gains[6]
     nullspace_stiffness, nullspace_damping = gains[7], gains[8]
     turn = orientation_error(orientation, target_orientation)
@@ -138,18 +131,13 @@ def impedance_torque(
         error = position[i] - target_position[i] if i < 3 else turn[i - 3]
         spring[i] = -stiffness[i] * error
         velocity_error[i] = twist[i] - target_velocity[i] if i < 3 else twist[i]
-    if needs_redesign(q, design_q):
-        fresh_mobility_t, fresh_inertia, factor, factor_inverse, regular = operational_inertia(
-            jacobian, mass_matrix
-        )
+    redesigned, factor, factor_inverse, regular = refresh_task_inertia(state, design, dof)
+    if redesigned:
         if not regular:
             raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
         damping[:] = damping_from_factor(
             np.diag(stiffness), factor, factor_inverse, damping_ratio, modes
         )
-        mobility_t[:] = fresh_mobility_t
-        inertia[:] = fresh_inertia
-        design_q[:] = q
     wrench = spring.copy()  # − D (ẋ − ẋ_d) + Λ ẍ_d, and the feed-forward
     for i in range(6):
         for j in range(6):
@@ -157,18 +145,7 @@ def impedance_torque(
         for j in range(3):
             wrench[i] += inertia[i, j] * target_acceleration[j]
     wrench[2] += feed_z
-    torque = task_torque(
-        jacobian,
-        bias_torque,
-        q,
-        dq,
-        wrench,
-        inertia,
-        mobility_t,
-        posture,
-        nullspace_stiffness,
-        nullspace_damping,
-    )
+    torque = task_torque(state, design, wrench, posture, nullspace_stiffness, nullspace_damping)
     return torque, spring[2]
 
 

@@ -19,6 +19,35 @@ Vector = NDArray[np.float64]
 
 
 @numba.njit(cache=True, error_model="numpy")
+def product(left: Vector, right: Vector) -> Vector:
+    """Return left @ right, summed in order (no BLAS call for a few dozen flops)."""
+    rows, inner = left.shape
+    out = np.empty((rows, right.shape[1]))
+    for i in range(rows):
+        for j in range(right.shape[1]):
+            total = 0.0
+            for k in range(inner):
+                total += left[i, k] * right[k, j]
+            out[i, j] = total
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def symmetric_product(left: Vector, right: Vector) -> Vector:
+    """Return left @ right for a product known to be symmetric: the upper triangle summed,
+    mirrored to the lower."""
+    rows, inner = left.shape
+    out = np.empty((rows, rows))
+    for i in range(rows):
+        for j in range(i, rows):
+            total = 0.0
+            for k in range(inner):
+                total += left[i, k] * right[k, j]
+            out[i, j] = out[j, i] = total
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
 def cholesky(matrix: Vector, factor: Vector) -> bool:
     """Write the lower Cholesky factor L of a symmetric matrix (A = L Lᵀ) into ``factor``;
     return False, leaving ``factor`` partly written, if A is not positive definite."""
@@ -81,20 +110,7 @@ def symmetric_eigen(matrix: Vector, vectors: Vector) -> Vector:
     Vᵀ A V already nearly diagonal — and leaves with A = V diag(λ) Vᵀ to rounding.
     """
     n = matrix.shape[0]
-    turned = np.empty((n, n))  # A V
-    for a in range(n):
-        for j in range(n):
-            total = 0.0
-            for b in range(n):
-                total += matrix[a, b] * vectors[b, j]
-            turned[a, j] = total
-    work = np.empty((n, n))  # Vᵀ A V
-    for i in range(n):
-        for j in range(i, n):
-            total = 0.0
-            for a in range(n):
-                total += vectors[a, i] * turned[a, j]
-            work[i, j] = work[j, i] = total
+    work = symmetric_product(vectors.T, product(matrix, vectors))  # Vᵀ A V
     scale = 0.0
     for i in range(n):
         for j in range(n):

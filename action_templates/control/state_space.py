@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import TaskInertia, design_parts, needs_redesign, operational_inertia
+from .damping import TaskInertia, design_parts, refresh_task_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -93,8 +93,8 @@ def state_space_torque(
     has moved over :data:`~.damping.REDESIGN_RAD` (``design``, a
     :class:`~.damping.TaskInertia` workspace)."""
     dof = posture.size
-    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
-    design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
+    _, _, position, orientation, twist, _, _, _ = unpack(state, dof)
+    _, _, inertia, _, _ = design_parts(design, dof)
     w = bandwidth
     turn = orientation_error(orientation, target_orientation)
     acceleration = np.empty(6)
@@ -104,25 +104,10 @@ def state_space_torque(
         acceleration[i] = 3 * w * w * error + w**3 * integral[i] - 3 * w * twist[i]
         if i < 3:
             acceleration[i] += target_acceleration[i] + 3 * w * target_velocity[i]
-    if needs_redesign(q, design_q):
-        fresh_mobility_t, fresh_inertia, _, _, _ = operational_inertia(jacobian, mass_matrix)
-        mobility_t[:] = fresh_mobility_t
-        inertia[:] = fresh_inertia
-        design_q[:] = q
+    refresh_task_inertia(state, design, dof)
     wrench = np.zeros(6)
     for i in range(6):
         for j in range(6):
             wrench[i] += inertia[i, j] * acceleration[j]
-    torque = task_torque(
-        jacobian,
-        bias_torque,
-        q,
-        dq,
-        wrench,
-        inertia,
-        mobility_t,
-        posture,
-        nullspace_stiffness,
-        nullspace_damping,
-    )
+    torque = task_torque(state, design, wrench, posture, nullspace_stiffness, nullspace_damping)
     return torque, wrench[2]

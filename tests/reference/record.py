@@ -115,6 +115,7 @@ def insertion_traces() -> dict[str, np.ndarray]:
 def main() -> None:
     data = {**sample_states(np.random.default_rng(7)), **insertion_traces()}
     data["controller_names"] = np.array(CONTROLLER_NAMES)
+    data["insertions"] = np.array([f"{soil}/{name}/{depth}" for soil, name, depth in INSERTIONS])
     data["trace_columns"] = np.array(list(InsertionTrace.__dataclass_fields__))
     np.savez_compressed(HERE / "runtime.npz", **data)
 
