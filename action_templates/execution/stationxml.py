@@ -142,14 +142,17 @@ def check_stationxml(plan: NetworkPlan, sensor: GeophoneSensor) -> None:
         )
         for name, s in _stations(plan).items()
     }
-    inventory = _inventory(NetworkRun(plan, stations=stations), sensor)
-    from obspy.io.stationxml.core import validate_stationxml
-
     buffer = io.BytesIO()
-    inventory.write(buffer, format="STATIONXML")
-    buffer.seek(0)
-    valid, errors = validate_stationxml(buffer)
-    if not valid:
+    try:  # ObsPy refuses some values (a latitude past a pole) as it builds the inventory
+        _inventory(NetworkRun(plan, stations=stations), sensor).write(buffer, format="STATIONXML")
+    except ValueError as exc:
+        errors = (exc,)
+    else:
+        from obspy.io.stationxml.core import validate_stationxml
+
+        buffer.seek(0)
+        errors = validate_stationxml(buffer)[1]
+    if errors:
         raise InputError(
             plan.layout.path,
             None,

@@ -1,0 +1,215 @@
+"""Outputs and interrupts: checked output folders, atomic files, signals, a killed run."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections import namedtuple
+from pathlib import Path
+
+import pytest
+import yaml
+
+from action_templates.cli import main
+from action_templates.errors import InputError
+from action_templates.execution import outputs
+from action_templates.execution.outputs import OutputFolder, plain_name, replacing, write_text
+from action_templates.paths import PROJECT_ROOT, WORLDS_DIR
+
+APOLLO = WORLDS_DIR / "apollo14_ase.yaml"
+
+
+def _layout(tmp_path: Path, **change) -> Path:
+    """Return the Apollo layout with ``change`` applied to its top level."""
+    data = {**yaml.safe_load(APOLLO.read_text()), **change}
+    path = tmp_path / "layout.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _one_line(capsys) -> str:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    return err
+
+
+def test_an_out_that_is_a_file_or_cannot_be_made_is_an_input_error(tmp_path: Path, capsys):
+    taken = tmp_path / "a_file"
+    taken.write_text("mine")
+    assert main(["deploy-network", str(APOLLO), "--out", str(taken)]) == 2
+    assert f"{taken}: --out: exists and is not a folder" in _one_line(capsys)
+    assert taken.read_text() == "mine"
+    assert main(["deploy-network", str(APOLLO), "--out", "/proc/self/no/such"]) == 2
+    assert "/proc/self/no/such: --out: cannot be written" in _one_line(capsys)
+
+
+def test_a_full_disk_is_refused_before_the_run(tmp_path: Path, capsys, monkeypatch):
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(outputs.shutil, "disk_usage", lambda path: usage(10**9, 10**9, 10**5))
+    out = tmp_path / "out"
+    assert main(["deploy-network", str(APOLLO), "--out", str(out)]) == 2
+    assert f"{out}: --out: has only 0.1 MB free" in _one_line(capsys)
+
+
+def test_a_folder_that_is_not_empty_is_refused_unless_forced(tmp_path: Path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "earlier.txt").write_text("keep")
+    assert main(["deploy-network", str(APOLLO), "--out", str(out)]) == 2
+    err = _one_line(capsys)
+    assert f"{out}: --out: is not empty" in err and "--force" in err
+    with OutputFolder(out, force=True), pytest.raises(InputError, match="another run"):
+        OutputFolder(out, force=True)  # locked while the first one writes
+    with OutputFolder(out, force=True):
+        pass  # released
+    assert sorted(p.name for p in out.iterdir()) == ["earlier.txt"]
+
+
+@pytest.mark.parametrize("name", ["../..", "/tmp/elsewhere", "a/b", ".."])
+def test_a_layout_name_never_leads_out_of_the_output_folder(
+    tmp_path: Path, capsys, monkeypatch, name
+):
+    layout = _layout(tmp_path, name=name)
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert main(["deploy-network", str(layout)]) == 2
+    assert f"{layout}: name:" in _one_line(capsys)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+    assert plain_name("apollo14-ase", layout, "name") == "apollo14-ase"
+
+
+def test_files_are_replaced_atomically_and_links_are_not_followed(tmp_path: Path):
+    target = tmp_path / "elsewhere.json"
+    target.write_text("not yours")
+    link = tmp_path / "report.json"
+    link.symlink_to(target)
+    write_text(link, "{}")
+    assert not link.is_symlink() and link.read_text() == "{}"
+    assert target.read_text() == "not yours"
+    with pytest.raises(RuntimeError), replacing(link) as temporary:
+        temporary.write_text('{"half": ')
+        raise RuntimeError("killed while writing")
+    assert link.read_text() == "{}"  # the old file stands, no temporary is left
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["elsewhere.json", "report.json"]
+    assert oct(link.stat().st_mode & 0o777) != oct(0o600)  # the umask's, not mkstemp's
+
+
+def test_a_planted_report_link_is_not_written_through(tmp_path: Path):
+    out = tmp_path / "out"
+    out.mkdir()
+    target = tmp_path / "precious.txt"
+    target.write_text("precious")
+    (out / "report.json").symlink_to(target)
+    data = yaml.safe_load(APOLLO.read_text())
+    data["receivers"] = data["receivers"][:1]
+    layout = tmp_path / "one.yaml"
+    layout.write_text(yaml.safe_dump(data, sort_keys=False))
+    args = ["deploy-network", str(layout), "--out", str(out), "--no-record", "--force"]
+    assert main(args) == 0
+    assert target.read_text() == "precious"
+    report = json.loads((out / "report.json").read_text())
+    assert not (out / "report.json").is_symlink()
+    assert (report["seed"], report["state"], report["interrupted"]) == (14, "complete", None)
+    assert not (out / outputs.LOCK_NAME).exists()
+    assert main([*args[:-1], "--seed", "3"]) == 2  # not empty now, not forced
+
+
+def test_stationxml_problems_are_found_before_the_run(tmp_path: Path, capsys):
+    pytest.importorskip("obspy")
+    out = tmp_path / "out"
+    (tmp_path / "a_folder.xml").mkdir()
+    args = ["deploy-network", str(APOLLO), "--out", str(out), "--stationxml"]
+    assert main([*args, str(tmp_path / "a_folder.xml")]) == 2
+    assert "--stationxml: is a folder" in _one_line(capsys)
+    polar = _layout(
+        tmp_path, origin={"lat_deg": 90.0, "lon_deg": 0.0, "body": "moon"}, receivers=[]
+    )
+    data = yaml.safe_load(polar.read_text())
+    data["receivers"] = [{"name": "G1", "position": [3.0, 2.0]}]
+    polar.write_text(yaml.safe_dump(data, sort_keys=False))
+    polar_args = ["deploy-network", str(polar), "--out", str(out), "--stationxml"]
+    assert main([*polar_args, str(tmp_path / "polar.xml")]) == 2
+    assert f"{polar}: origin: the stations would not make valid StationXML" in _one_line(capsys)
+    assert not (out / "report.json").exists()  # nothing was simulated
+
+
+def _deploy_in_background(out: Path) -> subprocess.Popen:
+    command = [sys.executable, "-m", "action_templates", "deploy-network", str(APOLLO)]
+    return subprocess.Popen(
+        [*command, "--out", str(out)],
+        cwd=PROJECT_ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def _wait_for(path: Path, process: subprocess.Popen, timeout_s: float = 120.0) -> None:
+    """Wait until ``path`` exists (the first station's checkpoint) while the run goes on."""
+    deadline = time.monotonic() + timeout_s
+    while not path.exists():
+        assert process.poll() is None, process.stderr.read()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+
+
+def _verify(recording: Path) -> None:
+    if shutil.which("rerun") is None:
+        return
+    env = dict(os.environ, CI="1")
+    verify = subprocess.run(
+        ["rerun", "rrd", "verify", str(recording)], capture_output=True, env=env, text=True
+    )
+    assert verify.returncode == 0, verify.stderr
+
+
+@pytest.mark.parametrize(("signum", "status"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_mid_run_leaves_the_report_map_and_recording_so_far(
+    tmp_path: Path, signum, status
+):
+    """Ctrl-C (or SIGTERM) half-way through the Apollo deployment, once the first station
+    is done: one line, exit 130 (143), a valid report naming the step, a recording that
+    verifies."""
+    out = tmp_path / "out"
+    process = _deploy_in_background(out)
+    _wait_for(out / "report.json", process)
+    started = time.monotonic()
+    process.send_signal(signum)
+    _, err = process.communicate(timeout=60)
+    assert time.monotonic() - started < 5.0
+    assert process.returncode == status, err
+    name = signal.Signals(signum).name
+    assert err.count("\n") == 1 and err.startswith(f"interrupted by {name} at step "), err
+    report = json.loads((out / "report.json").read_text())
+    assert report["state"] == "interrupted" and report["seed"] == 14
+    stopped = report["interrupted"]
+    assert stopped["signal"] == name and stopped["step"] >= 7 and stopped["action"]
+    assert f"at step {stopped['step']} ({stopped['action']})" in err
+    assert report["stations"][0]["ok"] and not report["ok"]
+    assert not report["stations"][-1]["ok"]
+    assert "the run stopped at step" in report["stations"][-1]["failure"]
+    assert (out / "map.png").stat().st_size > 20_000 and (out / "report.md").exists()
+    _verify(out / "recording.rrd")
+    assert not list(out.glob(".*"))  # no segment, temporary or lock left
+
+
+def test_a_killed_run_leaves_what_it_measured(tmp_path: Path):
+    """SIGKILL cannot be caught: the report rewritten after the first station and the
+    recording merged then are what survives, both whole."""
+    out = tmp_path / "out"
+    process = _deploy_in_background(out)
+    _wait_for(out / "report.json", process)
+    process.kill()
+    process.communicate(timeout=60)
+    report = json.loads((out / "report.json").read_text())
+    assert report["state"] == "running" and report["stations"][0]["ok"]
+    assert report["stations"][0]["as_built_xyz"] is not None
+    _verify(out / "recording.rrd")
+    from action_templates.recording.rerun_recorder import read_series
+
+    assert len(read_series(out / "recording.rrd")["/insertion/depth/measured"][0]) > 100
