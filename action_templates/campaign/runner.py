@@ -1,12 +1,16 @@
 """Run a campaign's trials, keep every finished one on disk, sum them up.
 
-Rows go to ``trials.csv`` as they finish (flushed each time), so an interrupted campaign
-keeps what it had; run again with the same arguments, it skips the trials already there.
+A campaign folder holds ``campaign.json`` (what the campaign is, see :mod:`.identity`) and
+``trials.csv``, a row per finished trial, appended as each finishes. An interrupted campaign
+keeps what it had; run again with the same arguments, it skips the trials already there. A
+row cut short (the process killed while writing it) or otherwise malformed is dropped from
+the file on resume, and its trial runs again.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import statistics
 from collections.abc import Callable, Sequence
@@ -17,18 +21,67 @@ from ..experiment.insertion import warm_up
 from ..experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from ..soil.parameters import resolve_soil
 from .executors import TrialExecutor
+from .identity import campaign_identity, record_campaign, write_text_atomically
 from .trials import InsertionTrial, NetworkTrial, run_trial
 
 #: The soil the kernels are warmed up in (any soil exercises the same kernels).
 WARM_UP_SOIL = "clay_particles"
+TRIALS_FILE = "trials.csv"
+#: The columns every row has (the header must name them).
+KEY_COLUMNS = ("trial", "controller", "ok")
 
 
-def done_trials(path: Path) -> list[dict[str, str]]:
-    """Return the rows already in ``trials.csv`` (none if it does not exist)."""
+def _csv_line(header: Sequence[str], row: dict[str, Any]) -> str:
+    buffer = io.StringIO()
+    csv.DictWriter(buffer, header, restval="").writerow(row)
+    return buffer.getvalue()
+
+
+def _write_rows(path: Path, header: Sequence[str], rows: Sequence[dict[str, Any]]) -> None:
+    """Write the whole file at once, atomically (rows lacking a column get it empty)."""
+    lines = [
+        _csv_line(header, dict(zip(header, header, strict=True))),
+        *(_csv_line(header, row) for row in rows),
+    ]
+    write_text_atomically(path, "".join(lines))
+
+
+def _complete(row: dict[str, str]) -> bool:
+    """Return whether a row read back is whole: its key parses, its verdict is a verdict."""
+    try:
+        int(row["trial"])
+        float(row.get("target_mm") or 0.0)
+    except ValueError:
+        return False
+    return bool(row["controller"]) and row["ok"] in ("True", "False")
+
+
+def kept_rows(path: Path) -> tuple[list[str], list[dict[str, str]]]:
+    """Return the header and whole rows of ``trials.csv`` (none if it does not exist).
+
+    A last row without its line end (torn by a kill), a row of the wrong width, one whose
+    key or verdict does not parse or that repeats a trial is dropped, and the file is
+    rewritten without it, so that its trial runs again and the next row starts on a line of
+    its own."""
     if not path.is_file():
-        return []
-    with path.open(newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
+        return [], []
+    lines = path.read_text(encoding="utf-8", errors="replace").splitlines(keepends=True)
+    header = next(csv.reader(lines[:1]), [])
+    if not lines or not lines[0].endswith("\n") or not set(KEY_COLUMNS) <= set(header):
+        path.unlink()  # no whole header: no row can be read
+        return [], []
+    rows: list[dict[str, str]] = []
+    seen: set[tuple[str, str, int]] = set()
+    for line in lines[1:]:
+        cells = next(csv.reader([line]), [])
+        row = dict(zip(header, cells, strict=False))
+        whole = line.endswith("\n") and len(cells) == len(header) and _complete(row)
+        if whole and _row_key(row) not in seen:
+            seen.add(_row_key(row))
+            rows.append(row)
+    if len(rows) != len(lines) - 1:
+        _write_rows(path, header, rows)
+    return header, rows
 
 
 def run_campaign(
@@ -39,11 +92,12 @@ def run_campaign(
 ) -> list[dict[str, Any]]:
     """Run the trials not yet in ``out/trials.csv``; return every row, old and new.
 
+    ``out`` must be new, empty or this campaign's own folder (``InputError`` otherwise).
     The control loop's compiled kernels are made ready here first, so the workers load them
     from the cache instead of all compiling them at once on a fresh install."""
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "trials.csv"
-    old = done_trials(path)
+    record_campaign(out, campaign_identity(trials))
+    path = out / TRIALS_FILE
+    header, old = kept_rows(path)
     finished = {_row_key(row) for row in old}
     todo = [t for t in trials if _trial_key(t) not in finished]
     if todo:
@@ -51,18 +105,17 @@ def run_campaign(
         truth = soil_truth(soil, SuiteSettings())
         warm_up(truth, feed_forward_law(soil, truth, SuiteSettings())[0])
     rows: list[dict[str, Any]] = [dict(r) for r in old]
-    writer = None
-    with path.open("a", newline="", encoding="utf-8") as f:
-        for count, row in enumerate(executor.run(run_trial, todo), start=1):
-            if writer is None:
-                writer = csv.DictWriter(f, list(row))
-                if not old:
-                    writer.writeheader()
-            writer.writerow(row)
-            f.flush()
-            rows.append(row)
-            if progress is not None:
-                progress("trials", count / max(len(todo), 1))
+    for count, row in enumerate(executor.run(run_trial, todo), start=1):
+        rows.append(row)
+        missing = [key for key in row if key not in header]
+        if missing:  # a new file, or columns the old rows lack: write it whole
+            header = [*header, *missing]
+            _write_rows(path, header, rows)
+        else:
+            with path.open("a", newline="", encoding="utf-8") as f:
+                f.write(_csv_line(header, row))
+        if progress is not None:
+            progress("trials", count / max(len(todo), 1))
     return rows
 
 
@@ -90,17 +143,33 @@ def _truthy(value: Any) -> bool:
     return value is True or str(value) == "True"
 
 
+def _number(value: Any) -> float:
+    """Return a cell as a number; NaN for an empty, missing or unreadable one."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _count(value: Any) -> int:
+    """Return a cell as a count; 0 for an empty, missing or unreadable one."""
+    number = _number(value)
+    return int(number) if math.isfinite(number) else 0
+
+
 def _group(row: dict[str, Any]) -> str:
     """Return a row's group: its controller, and its end effector or its target depth."""
     effector = row.get("end_effector")
     if effector:
         return f"{row['controller']}, {effector}"
-    target = row.get("target_mm")
-    return f"{row['controller']}, {float(target):g} mm" if target else str(row["controller"])
+    target = _number(row.get("target_mm"))
+    return (
+        f"{row['controller']}, {target:g} mm" if math.isfinite(target) else str(row["controller"])
+    )
 
 
 def _spread(values: list[float]) -> str:
-    finite = [v for v in values if not math.isnan(v)]
+    finite = [v for v in values if math.isfinite(v)]
     if not finite:
         return "—"
     return f"{statistics.median(finite):.3g} ({max(finite):.3g})"
@@ -136,21 +205,27 @@ def summary_markdown(rows: Sequence[dict[str, Any]], title: str) -> str:
         low, high = wilson_interval(ok, len(mine))
         line = (
             f"| {group} | {len(mine)} | {ok} | {ok / len(mine):.2f} | {low:.2f}–{high:.2f} "
-            f"| {_spread([float(r['tilt_deg']) for r in mine])} "
-            f"| {_spread([float(r['depth_error_mm']) for r in mine])} |"
+            f"| {_spread([_number(r.get('tilt_deg')) for r in mine])} "
+            f"| {_spread([_number(r.get('depth_error_mm')) for r in mine])} |"
         )
         if signed:
-            errors = sorted(float(r["signed_error_mm"]) for r in mine)
-            line += f" {errors[0]:+.3f}, {statistics.median(errors):+.3f}, {errors[-1]:+.3f} |"
+            errors = sorted(
+                e for r in mine if math.isfinite(e := _number(r.get("signed_error_mm")))
+            )
+            line += (
+                f" {errors[0]:+.3f}, {statistics.median(errors):+.3f}, {errors[-1]:+.3f} |"
+                if errors
+                else " — |"
+            )
         if network:
             within = sum(_truthy(r.get("truly_within", False)) for r in mine)
-            undetected = sum(int(float(r.get("undetected", 0) or 0)) for r in mine)
-            offsets = sum(int(float(r.get("survey_offsets", 0) or 0)) for r in mine)
-            within_2 = sum(int(float(r.get("survey_within_2sigma", 0) or 0)) for r in mine)
+            undetected = sum(_count(r.get("undetected")) for r in mine)
+            offsets = sum(_count(r.get("survey_offsets")) for r in mine)
+            within_2 = sum(_count(r.get("survey_within_2sigma")) for r in mine)
             two_sigma = f"{within_2} of {offsets}" if offsets else "—"
             line += (
-                f" {_spread([float(r['distance_error_m']) for r in mine])} "
-                f"| {_spread([float(r['true_distance_error_m']) for r in mine])} "
+                f" {_spread([_number(r.get('distance_error_m')) for r in mine])} "
+                f"| {_spread([_number(r.get('true_distance_error_m')) for r in mine])} "
                 f"| {within} of {len(mine)} | {undetected} | {two_sigma} |"
             )
         lines.append(line)

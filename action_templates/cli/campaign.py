@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..campaign.draws import INSERTION_KEYS, NETWORK_KEYS, parse_variation
-from ..campaign.executors import DaskExecutor, LocalPoolExecutor
-from ..campaign.runner import run_campaign, summary_markdown
+from ..campaign.executors import DaskExecutor, LocalPoolExecutor, TrialExecutor
+from ..campaign.identity import campaign_identity, default_folder, write_text_atomically
+from ..campaign.interrupts import Terminated, sigterm_raises
+from ..campaign.runner import TRIALS_FILE, kept_rows, run_campaign, summary_markdown
 from ..campaign.trials import PASS_MM, InsertionTrial, NetworkTrial, check_variations
 from ..control import CONTROLLER_NAMES
 from ..errors import InputError
@@ -15,6 +18,10 @@ from ..network.layout import load_layout
 from ..plots import plot_campaign
 from ..progress import ProgressBar
 from ..soil.parameters import resolve_soil
+
+#: Exit statuses of a stopped campaign: 128 + the signal's number, as a shell reports it.
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -26,8 +33,10 @@ def register(commands: argparse._SubParsersAction) -> None:
             "Run N seeded trials — of an insertion and release per controller (--insertion SOIL) "
             "or of a whole deployment (LAYOUT) — each with its own draw of the varied "
             "quantities, on a local process pool (default) or on a Dask cluster (--scheduler). "
-            "Rows go to DIR/trials.csv as they finish; run again to "
-            "resume. Writes DIR/summary.md and DIR/campaign.png."
+            "DIR/campaign.json records what the campaign is; rows go to DIR/trials.csv as they "
+            "finish. Run the same command again to resume (after Ctrl-C or SIGTERM too: exit "
+            "130 or 143, the finished rows kept); a folder of another campaign is refused. "
+            "Writes DIR/summary.md and DIR/campaign.png."
         ),
     )
     target = campaign.add_mutually_exclusive_group(required=True)
@@ -66,7 +75,12 @@ def register(commands: argparse._SubParsersAction) -> None:
     campaign.add_argument(
         "--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://host:port"
     )
-    campaign.add_argument("--out", type=Path, default=Path("out/campaign"), metavar="DIR")
+    campaign.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="the campaign's folder (out/campaign-SOIL-seedN, out/campaign-LAYOUT-seedN)",
+    )
     campaign.add_argument("--seed", type=int, default=0)
     campaign.set_defaults(run=run_campaign_command)
 
@@ -120,18 +134,29 @@ def run_campaign_command(args: argparse.Namespace) -> int:
             for controller in args.controllers
             for trial in range(args.trials)
         ]
-    executor = DaskExecutor(args.scheduler) if args.scheduler else LocalPoolExecutor(args.workers)
+    out = args.out or default_folder(campaign_identity(trials))
     try:
-        rows = run_campaign(trials, executor, args.out, ProgressBar("campaign"))
-    finally:
-        executor.close()
+        with sigterm_raises(), _executor(args) as executor:
+            rows = run_campaign(trials, executor, out, ProgressBar("campaign"))
+    except KeyboardInterrupt as stop:
+        kept = len(kept_rows(out / TRIALS_FILE)[1])
+        how = "SIGTERM" if isinstance(stop, Terminated) else "SIGINT"
+        print(
+            f"interrupted by {how}: {kept} of {len(trials)} trials kept in {out / TRIALS_FILE}; "
+            "the same command resumes",
+            file=sys.stderr,
+        )
+        return EXIT_TERMINATED if isinstance(stop, Terminated) else EXIT_INTERRUPTED
     varied = ", ".join(args.vary) or "nothing"
     title = f"{name}, {len(trials)} trials, seed {args.seed}, vary {varied}"
     summary = summary_markdown(rows, title)
-    (args.out / "summary.md").write_text(summary, encoding="utf-8")
-    plot_campaign(rows, args.out / "campaign.png", title)
+    write_text_atomically(out / "summary.md", summary)
+    plot_campaign(rows, out / "campaign.png", title)
     print(summary, end="")
-    print(
-        f"wrote {args.out / 'trials.csv'}, {args.out / 'summary.md'}, {args.out / 'campaign.png'}"
-    )
+    print(f"wrote {out / TRIALS_FILE}, {out / 'summary.md'}, {out / 'campaign.png'}")
     return 0
+
+
+def _executor(args: argparse.Namespace) -> TrialExecutor:
+    """Return the Dask cluster's executor with ``--scheduler``, else a local pool."""
+    return DaskExecutor(args.scheduler) if args.scheduler else LocalPoolExecutor(args.workers)

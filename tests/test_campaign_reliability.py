@@ -1,0 +1,245 @@
+"""Campaigns that cannot mix and survive being stopped: identity, torn rows, interrupts."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from action_templates.campaign.draws import parse_variation
+from action_templates.campaign.executors import LocalPoolExecutor
+from action_templates.campaign.identity import IDENTITY_FILE, campaign_identity, record_campaign
+from action_templates.campaign.runner import kept_rows, run_campaign, summary_markdown
+from action_templates.campaign.trials import InsertionTrial
+from action_templates.cli import main
+from action_templates.errors import InputError
+from action_templates.paths import PROJECT_ROOT, SOILS_DIR
+
+VARY = (parse_variation("soil.c1=20%"),)
+#: Trials of the campaigns stopped part-way (the signal comes after the second row).
+TRIALS = 8
+
+
+def _trials(n: int, seed: int = 7, soil: str = "clay_particles") -> list[InsertionTrial]:
+    path = str(SOILS_DIR / f"{soil}.yaml")
+    return [InsertionTrial(path, "impedance_ff", i, seed, VARY, hold_s=0.2) for i in range(n)]
+
+
+def _rows(folder: Path) -> list[dict[str, str]]:
+    with (folder / "trials.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _campaign(soil: str, trials: int = 2) -> list[str]:
+    return ["campaign", "--insertion", soil, "--trials", str(trials), "--vary", "soil.c1=20%"]
+
+
+def test_two_soils_into_one_folder(tmp_path: Path, monkeypatch, capsys):
+    shared = tmp_path / "shared"
+    assert main([*_campaign("clay_particles"), "--out", str(shared), "--workers", "1"]) == 0
+    before = (shared / "trials.csv").read_text()
+    capsys.readouterr()
+    assert main([*_campaign("martian_simulant"), "--out", str(shared)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith(f"{shared / IDENTITY_FILE}: soil: ")
+    assert '"clay_particles", not "martian_simulant"' in err
+    assert (shared / "trials.csv").read_text() == before  # nothing run, nothing written
+    # The default folders are named after what runs: each keeps its own, labelled rows.
+    monkeypatch.chdir(tmp_path)
+    for soil in ("clay_particles", "martian_simulant"):
+        assert main([*_campaign(soil), "--seed", "1", "--workers", "1"]) == 0
+    for soil in ("clay_particles", "martian_simulant"):
+        folder = tmp_path / "out" / f"campaign-{soil}-seed1"
+        identity = json.loads((folder / IDENTITY_FILE).read_text())
+        assert (identity["soil"], identity["seed"], identity["trials"]) == (soil, 1, 2)
+        assert identity["variations"] == ["soil.c1=20%"]
+        rows = _rows(folder)
+        assert sorted(r["trial"] for r in rows) == ["0", "1"]
+        assert all(r["soil.c1"] for r in rows)  # the drawn values are columns
+        assert (folder / "summary.md").read_text().startswith("# Campaign: ")
+    clay, mars = (
+        _rows(tmp_path / "out" / f"campaign-{soil}-seed1")
+        for soil in ("clay_particles", "martian_simulant")
+    )
+    # The same seed draws the same factors, but the soils push differently.
+    assert [r["soil.c1"] for r in clay] == [r["soil.c1"] for r in mars]
+    assert [r["peak_force_n"] for r in clay] != [r["peak_force_n"] for r in mars]
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        (lambda t: replace(t, seed=99), "seed"),
+        (lambda t: replace(t, controller="state_space"), "controllers"),
+        (lambda t: replace(t, target_mm=70.0), "depths_mm"),
+        (lambda t: replace(t, pass_mm=3.0), "pass_mm"),
+        (lambda t: replace(t, variations=()), "variations"),
+        (lambda t: replace(t, soil_path=str(SOILS_DIR / "lunar_regolith.yaml")), "soil"),
+    ],
+)
+def test_a_resume_that_differs_is_refused_naming_the_difference(tmp_path: Path, change, field):
+    record_campaign(tmp_path, campaign_identity(_trials(3)))
+    with pytest.raises(InputError) as refused:
+        record_campaign(tmp_path, campaign_identity([change(t) for t in _trials(3)]))
+    assert refused.value.field == field and "this folder holds a campaign with" in str(refused)
+
+
+def test_what_a_resume_may_change(tmp_path: Path):
+    soil = tmp_path / "my_clay.yaml"
+    soil.write_bytes((SOILS_DIR / "clay_particles.yaml").read_bytes())
+    mine = [replace(t, soil_path=str(soil)) for t in _trials(3)]
+    out = tmp_path / "c"
+    record_campaign(out, campaign_identity(mine))
+    record_campaign(out, campaign_identity([*mine, replace(mine[0], trial=5)]))  # more trials
+    assert json.loads((out / IDENTITY_FILE).read_text())["trials"] == 6
+    with pytest.raises(InputError, match="more than --trials 3"):
+        record_campaign(out, campaign_identity(mine))
+    soil.write_text(soil.read_text() + "\n# edited\n")
+    with pytest.raises(InputError) as edited:
+        record_campaign(out, campaign_identity([*mine, replace(mine[0], trial=5)]))
+    assert edited.value.field == "soil_sha256"
+    identity = campaign_identity(mine)
+    (out / IDENTITY_FILE).write_text(json.dumps({**identity, "version": "0.0.1"}))
+    with pytest.raises(InputError) as older:
+        record_campaign(out, campaign_identity(mine))
+    assert older.value.field == "version"
+
+
+def test_a_folder_that_is_no_campaign_is_refused(tmp_path: Path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    for out in (tmp_path, tmp_path / "notes.txt"):
+        assert main([*_campaign("clay_particles"), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and err.startswith(f"{out}: --out: ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_a_torn_last_row_runs_again(tmp_path: Path):
+    pool = LocalPoolExecutor(2)
+    try:
+        whole = run_campaign(_trials(3), pool, tmp_path)
+        path = tmp_path / "trials.csv"
+        text = path.read_text()
+        path.write_text(text[: len(text) - 9])  # the last row cut, as by a kill mid-write
+        last = text.splitlines()[-1].split(",")[0]
+        again = run_campaign(_trials(4), pool, tmp_path)
+    finally:
+        pool.close()
+    rows = _rows(tmp_path)
+    assert sorted(int(r["trial"]) for r in rows) == [0, 1, 2, 3]
+    assert all(None not in r and None not in r.values() for r in rows)  # no merged rows
+    rerun = next(r for r in again if str(r["trial"]) == last)
+    original = next(r for r in whole if str(r["trial"]) == last)
+    assert rerun == original  # the same trial, run again, gives the same row
+    assert "| impedance_ff, 90 mm | 4 |" in summary_markdown(again, "clay")
+
+
+def test_rows_that_are_not_whole_are_dropped_and_the_summary_reads_old_rows(tmp_path: Path):
+    path = tmp_path / "trials.csv"
+    header = "trial,controller,target_mm,tilt_deg,depth_error_mm,signed_error_mm,ok\r\n"
+    path.write_bytes(
+        (
+            header
+            + "0,impedance_ff,90.0,0.1,0.2,-0.2,True\r\n"
+            + "1,impedance_ff,90.0,0.1,0.2,-0.2,True2,impedance_ff,90.0,0.1,0.3,0.3,False\r\n"
+            + "0,impedance_ff,90.0,0.5,0.5,0.5,False\r\n"  # the same trial again
+            + "3,impedance_ff,90.0,,,,True\r\n"  # an old row without its numbers
+            + "4,impedance_ff,90.0,0.1,0.2,-0.2,Tr"
+        ).encode()
+    )
+    _, rows = kept_rows(path)
+    assert [r["trial"] for r in rows] == ["0", "3"]
+    assert path.read_bytes().decode() == header + "0,impedance_ff,90.0,0.1,0.2,-0.2,True\r\n" + (
+        "3,impedance_ff,90.0,,,,True\r\n"
+    )
+    summary = summary_markdown([*rows, {"trial": "5", "controller": "impedance_ff", "ok": "x"}], "")
+    assert "| impedance_ff, 90 mm | 2 | 2 |" in summary and "| impedance_ff | 1 | 0 |" in summary
+
+
+def _descendants(pid: int) -> set[int]:
+    """Return the processes below ``pid`` (psutil where installed, else /proc)."""
+    try:
+        import psutil
+    except ImportError:
+        parents: dict[int, int] = {}
+        for stat in Path("/proc").glob("[0-9]*/stat"):
+            try:
+                fields = stat.read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            parents[int(stat.parent.name)] = int(fields[1])
+        found, frontier = set(), {pid}
+        while frontier:
+            frontier = {child for child, parent in parents.items() if parent in frontier}
+            found |= frontier
+        return found
+    return {child.pid for child in psutil.Process(pid).children(recursive=True)}
+
+
+def _running(pid: int) -> bool:
+    """Return whether ``pid`` is a live process (not gone, not a zombie)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+@pytest.mark.parametrize(
+    ("signum", "status"),
+    [(signal.SIGINT, 130), (signal.SIGTERM, 143), (signal.SIGKILL, -9)],
+    ids=["SIGINT", "SIGTERM", "SIGKILL"],
+)
+def test_a_stopped_campaign_keeps_its_rows_leaves_no_workers_and_resumes(
+    tmp_path: Path, capsys, signum: int, status: int
+):
+    args = [*_campaign("clay_particles", TRIALS), "--out", str(tmp_path / "c")]
+    path = tmp_path / "c" / "trials.csv"
+    with (tmp_path / "stderr").open("w") as err:  # a file: orphans holding a pipe cannot hang it
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "action_templates", *args, "--workers", "2"],
+            cwd=PROJECT_ROOT,
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+        )
+    workers: set[int] = set()
+    try:
+        deadline = time.monotonic() + 60
+        while not path.exists() or len(path.read_text().splitlines()) < 3:
+            assert time.monotonic() < deadline and proc.poll() is None, "no two trials"
+            time.sleep(0.05)
+        workers = _descendants(proc.pid)
+        assert workers, "the campaign runs on worker processes"
+        os.kill(proc.pid, signum)
+        assert proc.wait(timeout=10) == status  # stops within a few seconds
+        deadline = time.monotonic() + 5
+        while any(_running(pid) for pid in workers):
+            assert time.monotonic() < deadline, "worker processes outlived their campaign"
+            time.sleep(0.1)
+    finally:
+        for pid in {proc.pid, *workers}:
+            if _running(pid):
+                os.kill(pid, signal.SIGKILL)
+        proc.wait()
+    kept = len(_rows(tmp_path / "c"))
+    assert 2 <= kept < TRIALS
+    if signum != signal.SIGKILL:  # a kill cannot be answered; the others get one line
+        last = (tmp_path / "stderr").read_text().strip().splitlines()[-1]
+        name = signal.Signals(signum).name
+        assert last == (
+            f"interrupted by {name}: {kept} of {TRIALS} trials kept in {path}; "
+            "the same command resumes"
+        )
+    assert main([*args, "--workers", "2"]) == 0  # the same command finishes the campaign
+    assert sorted(int(r["trial"]) for r in _rows(tmp_path / "c")) == list(range(TRIALS))
+    assert f"| impedance_ff, 90 mm | {TRIALS} |" in capsys.readouterr().out
