@@ -16,12 +16,17 @@ import pytest
 
 from action_templates.campaign.draws import parse_variation
 from action_templates.campaign.executors import LocalPoolExecutor
-from action_templates.campaign.identity import IDENTITY_FILE, campaign_identity, record_campaign
+from action_templates.campaign.identity import (
+    IDENTITY_FILE,
+    campaign_identity,
+    default_folder,
+    record_campaign,
+)
 from action_templates.campaign.runner import kept_rows, run_campaign, summary_markdown
-from action_templates.campaign.trials import InsertionTrial
+from action_templates.campaign.trials import InsertionTrial, NetworkTrial
 from action_templates.cli import main
 from action_templates.errors import InputError
-from action_templates.paths import PROJECT_ROOT, SOILS_DIR
+from action_templates.paths import PROJECT_ROOT, SOILS_DIR, WORLDS_DIR
 
 VARY = (parse_variation("soil.c1=20%"),)
 #: Trials of the campaigns stopped part-way (the signal comes after the second row).
@@ -112,6 +117,13 @@ def test_what_a_resume_may_change(tmp_path: Path):
     with pytest.raises(InputError) as older:
         record_campaign(out, campaign_identity(mine))
     assert older.value.field == "version"
+
+
+def test_default_folders_are_named_after_what_runs():
+    network = [NetworkTrial(str(WORLDS_DIR / "apollo14_ase.yaml"), 0, 3, ())]
+    assert default_folder(campaign_identity(network)) == Path("out/campaign-apollo14_ase-seed3")
+    clay = default_folder(campaign_identity(_trials(1, seed=1)))
+    assert clay == Path("out/campaign-clay_particles-seed1")
 
 
 def test_a_folder_that_is_no_campaign_is_refused(tmp_path: Path, capsys):
