@@ -47,6 +47,7 @@ def test_apollo_deploys_within_tolerance(apollo):
     assert code == 0
     report = json.loads((out / "report.json").read_text())
     assert report["network"] == "apollo14-ase" and report["ok"] is True
+    assert (report["seed"], report["state"], report["interrupted"]) == (14, "complete", None)
     assert len(report["stations"]) == 3
     for station in report["stations"]:
         assert set(station) >= REPORT_STATION_KEYS
@@ -177,6 +178,8 @@ def test_a_bug_or_ctrl_c_stops_the_run_after_writing_what_it_reached(
         assert "Traceback" in err and "KeyError" in err
     report = json.loads((out / "report.json").read_text())
     assert said in report["error"] and report["error"]
+    assert report["state"] == ("error" if status == 4 else "interrupted")
+    assert "at step 13 (insert(rover, g2, site_G2))" in report["error"]
     g1, g2 = report["stations"]
     assert g1["ok"] and not g2["ok"]
     assert (out / "recording.rrd").stat().st_size > 10_000

@@ -213,3 +213,75 @@ def test_a_killed_run_leaves_what_it_measured(tmp_path: Path):
     from action_templates.recording.rerun_recorder import read_series
 
     assert len(read_series(out / "recording.rrd")["/insertion/depth/measured"][0]) > 100
+
+
+def _real_then(monkeypatch, module, name: str, signum: int) -> None:
+    """Make ``module.name`` run for real once, then behave as if ``signum`` arrived."""
+    from action_templates.execution.interrupts import Interrupted
+
+    real, calls = getattr(module, name), []
+
+    def once(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 1:
+            raise Interrupted(signum)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, once)
+
+
+def test_an_interrupted_experiment_writes_the_soils_finished(tmp_path: Path, capsys, monkeypatch):
+    """SIGTERM in the second soil: the first soil's metrics, traces, figures and recording,
+    written atomically past planted links (with --force), then one line and exit 143."""
+    from action_templates.cli import experiment
+
+    out = tmp_path / "out"
+    out.mkdir()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (out / "traces").symlink_to(elsewhere)
+    (out / "metrics.csv").symlink_to(tmp_path / "precious.csv")
+    (tmp_path / "precious.csv").write_text("precious")
+    args = ["experiment", "--soils", "clay_particles", "martian_simulant", "--out", str(out)]
+    args += ["--controllers", "impedance_ff", "--depth-mm", "90", "--record", str(out / "x.rrd")]
+    assert main(args) == 2  # not empty
+    assert "--out: is not empty" in _one_line(capsys)
+    _real_then(monkeypatch, experiment, "run_suite", signal.SIGTERM)
+    assert main([*args, "--force"]) == 143
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert (
+        err
+        == f"interrupted by SIGTERM after 1 of 2 soils (clay_particles); their trials are in {out}"
+    )
+    rows = (out / "metrics.csv").read_text().splitlines()
+    assert len(rows) == 2 and rows[1].startswith("clay_particles,")
+    assert [p.name for p in (out / "traces").iterdir()] == [
+        "clay_particles_impedance_ff_90mm_K1000.csv"
+    ]
+    assert not (out / "traces").is_symlink() and not list(elsewhere.iterdir())
+    assert (tmp_path / "precious.csv").read_text() == "precious"
+    assert (out / "fig6.png").exists() and (out / "fig7.png").exists()
+    _verify(out / "x.rrd")
+    assert not list(out.glob(".*"))
+
+
+def test_deploy_one_checks_its_recording_and_keeps_it_when_interrupted(
+    tmp_path: Path, capsys, monkeypatch
+):
+    from action_templates.cli import templates
+
+    args = ["deploy-one", "--soil", "martian_simulant", "--seeds", "2", "--record"]
+    assert main([*args, str(tmp_path)]) == 2
+    assert f"{tmp_path}: --record: is a folder, not a file" in _one_line(capsys)
+    _real_then(monkeypatch, templates, "deploy_one", signal.SIGINT)
+    recording = tmp_path / "one.rrd"
+    assert main([*args, str(recording)]) == 130
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert (
+        err == f"interrupted by SIGINT in seed 1 (1 of 2 done); the recording so far is {recording}"
+    )
+    _verify(recording)
+    from action_templates.recording.rerun_recorder import read_series
+
+    assert len(read_series(recording)["/insertion/depth/measured"][0]) > 100
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one.rrd"]

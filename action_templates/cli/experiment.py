@@ -8,10 +8,13 @@ from pathlib import Path
 from ..control import CONTROLLER_NAMES as CONTROLLERS
 from ..control import FEED_FORWARD_CONTROLLERS as FEED_FORWARD
 from ..errors import InputError
+from ..execution.interrupts import Interrupted, interruptible
+from ..execution.outputs import OutputFolder, check_output_file, staged
 from ..experiment import DEFAULT_VELOCITIES_M_S
 from ..experiment.identify import identify
 from ..experiment.suite import (
     DEFAULT_TARGETS_M,
+    SuiteRun,
     SuiteSettings,
     format_summary,
     format_table,
@@ -31,7 +34,7 @@ from ..plots import (
 from ..progress import ProgressBar
 from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.models import MODEL_BUILDERS
-from ..soil.parameters import PAPER_SOILS, resolve_soil
+from ..soil.parameters import PAPER_SOILS, Soil, resolve_soil
 from ..soil.truth import TRUTH_BUILDERS
 
 TRUTH_CHOICES = ("default", *TRUTH_BUILDERS)
@@ -62,7 +65,8 @@ def register(commands: argparse._SubParsersAction) -> None:
         description=(
             "Insert the geophone dummy with the simulated 7-DoF arm into each soil with each "
             "controller: a straight line down at an average 38 mm/s to full spike depth, then "
-            "hold. Writes DIR/metrics.csv, DIR/traces/, DIR/fig6.png and DIR/fig7.png."
+            "hold. Writes DIR/metrics.csv, DIR/traces/, DIR/fig6.png and DIR/fig7.png. Ctrl-C "
+            "(SIGTERM) writes the soils finished so far and exits 130 (143)."
         ),
     )
     experiment.add_argument(
@@ -72,6 +76,9 @@ def register(commands: argparse._SubParsersAction) -> None:
         "--controllers", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS)
     )
     experiment.add_argument("--out", type=Path, default=Path("out/experiment"), metavar="DIR")
+    experiment.add_argument(
+        "--force", action="store_true", help="write into an output folder that is not empty"
+    )
     experiment.add_argument(
         "--ff-model",
         choices=("default", *MODEL_BUILDERS, "identified"),
@@ -146,7 +153,8 @@ def _check_mismatch(value: float) -> None:
 
 
 def run_experiment(args: argparse.Namespace) -> int:
-    """Run the suite, write its outputs and print the table."""
+    """Run the suite, write its outputs and print the table; a signal writes the soils
+    finished so far."""
     _check_mismatch(args.mismatch)
     if min(args.stiffness_n_m) <= 0:
         raise InputError("--stiffness-n-m", None, "stiffness", "stiffnesses must be positive")
@@ -167,44 +175,73 @@ def run_experiment(args: argparse.Namespace) -> int:
         stiffnesses_n_m=tuple(args.stiffness_n_m),
         plants=args.packings,
     )
-    runs = run_suite(soils, settings, ProgressBar("experiment"))
-    paths = write_outputs(runs, args.out)
-    panels = []
-    full = max(settings.targets_m)  # the figures show the paper's full-depth insertion
-    shown = 1000.0 if 1000.0 in settings.stiffnesses_n_m else settings.stiffnesses_n_m[0]
-    for soil in soils:
-        mine = [
-            run
-            for run in runs
-            if run.soil == soil.name
-            and run.plant == 0
-            and run.target_m == full
-            and run.stiffness_n_m in (None, shown)
-        ]
-        first = mine[0].result.trace
-        forced = [r for r in mine if r.result.controller in ("state_space", *FEED_FORWARD)]
-        panels.append(
-            TracePanel(
-                soil.name,
-                {r.result.controller: r.result.trace.time_s for r in mine},
-                first.desired_depth_m,
-                first.time_s,
-                {r.result.controller: r.result.trace.measured_depth_m for r in mine},
-                {r.result.controller: r.result.trace.soil_force_n for r in forced},
-                {
-                    r.result.controller: r.result.trace.soil_force_n
-                    + r.result.trace.housing_force_n
-                    + r.result.trace.feed_forward_n
-                    for r in mine
-                    if r.result.controller in FEED_FORWARD
-                },
-                {r.result.controller: r.result.trace.housing_force_n for r in forced},
+    with OutputFolder(args.out, args.force):
+        if args.record:
+            check_output_file(args.record, "--record")
+        runs: list[SuiteRun] = []
+        with interruptible():
+            try:
+                for soil in soils:  # soil by soil, so that a signal keeps the soils finished
+                    runs += run_suite([soil], settings, ProgressBar(f"experiment {soil.name}"))
+            except Interrupted as exc:
+                finished = [soil for soil in soils if any(r.soil == soil.name for r in runs)]
+                if runs:
+                    _write_experiment(runs, finished, settings, args)
+                names = ", ".join(soil.name for soil in finished)
+                exc.detail = f"after {len(finished)} of {len(soils)} soils" + (
+                    f" ({names}); their trials are in {args.out}" if runs else ""
+                )
+                raise
+            _write_experiment(runs, soils, settings, args)
+    return 0
+
+
+def _write_experiment(
+    runs: list[SuiteRun], soils: list[Soil], settings: SuiteSettings, args: argparse.Namespace
+) -> None:
+    """Write metrics, traces, figures (and the recording) of ``runs``; print the tables."""
+    with staged(args.out) as folder:
+        paths = write_outputs(runs, folder)
+        panels = []
+        full = max(settings.targets_m)  # the figures show the paper's full-depth insertion
+        shown = 1000.0 if 1000.0 in settings.stiffnesses_n_m else settings.stiffnesses_n_m[0]
+        for soil in soils:
+            mine = [
+                run
+                for run in runs
+                if run.soil == soil.name
+                and run.plant == 0
+                and run.target_m == full
+                and run.stiffness_n_m in (None, shown)
+            ]
+            first = mine[0].result.trace
+            forced = [r for r in mine if r.result.controller in ("state_space", *FEED_FORWARD)]
+            panels.append(
+                TracePanel(
+                    soil.name,
+                    {r.result.controller: r.result.trace.time_s for r in mine},
+                    first.desired_depth_m,
+                    first.time_s,
+                    {r.result.controller: r.result.trace.measured_depth_m for r in mine},
+                    {r.result.controller: r.result.trace.soil_force_n for r in forced},
+                    {
+                        r.result.controller: r.result.trace.soil_force_n
+                        + r.result.trace.housing_force_n
+                        + r.result.trace.feed_forward_n
+                        for r in mine
+                        if r.result.controller in FEED_FORWARD
+                    },
+                    {r.result.controller: r.result.trace.housing_force_n for r in forced},
+                )
             )
-        )
-    plot_depth_tracking(panels, args.out / "fig6.png")
-    plot_soil_forces(panels, args.out / "fig7.png")
+        plot_depth_tracking(panels, folder / "fig6.png")
+        plot_soil_forces(panels, folder / "fig7.png")
+        if len(settings.stiffnesses_n_m) > 1:
+            plot_stiffness_sweep(metric_rows(runs), folder / "stiffness.png")
+        if settings.plants > 1:
+            write_summary(runs, folder / "summary.csv")
+            plot_packings(metric_rows(runs), folder / "packings.png")
     if len(settings.stiffnesses_n_m) > 1:
-        plot_stiffness_sweep(metric_rows(runs), args.out / "stiffness.png")
         print(f"wrote {args.out / 'stiffness.png'}")
     for run in runs:
         if (run.result.controller, run.target_m) == (runs[0].result.controller, runs[0].target_m):
@@ -212,12 +249,11 @@ def run_experiment(args: argparse.Namespace) -> int:
     feed_forwards = {run.soil: run.feed_forward for run in runs}
     print("; ".join(f"{soil}: feed-forward {text}" for soil, text in feed_forwards.items()))
     print(format_table(runs))
-    print(f"wrote {paths[0]}, {len(paths) - 1} traces, fig6.png, fig7.png in {args.out}")
+    traces = len(paths) - 1
+    print(f"wrote {args.out / paths[0].name}, {traces} traces, fig6.png, fig7.png in {args.out}")
     if settings.plants > 1:
-        summary = write_summary(runs, args.out / "summary.csv")
-        plot_packings(metric_rows(runs), args.out / "packings.png")
         print(format_summary(runs))
-        print(f"wrote {summary} and {args.out / 'packings.png'}")
+        print(f"wrote {args.out / 'summary.csv'} and {args.out / 'packings.png'}")
     if args.record:
         # rerun takes 0.4 s to import: only a run that records pays it.
         from ..recording.rerun_recorder import RerunRecorder
@@ -227,7 +263,6 @@ def run_experiment(args: argparse.Namespace) -> int:
                 label = f"{run.soil}/{run.result.controller}/{1000 * run.target_m:.0f}mm"
                 recorder.log_trace(label, run.result.trace.columns())
         print(f"wrote {args.record}")
-    return 0
 
 
 def run_identify(args: argparse.Namespace) -> int:

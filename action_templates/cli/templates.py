@@ -8,6 +8,8 @@ from pathlib import Path
 
 from ..errors import PlanningError
 from ..execution.events import Event, PlanReady, StepFinished
+from ..execution.interrupts import Interrupted, interruptible
+from ..execution.outputs import check_output_file
 from ..execution.single import SingleResult, deploy_one
 from ..soil.parameters import resolve_soil
 from ..templates.registry import load_registry, validate_files
@@ -160,6 +162,8 @@ def run_deploy_one(args: argparse.Namespace) -> int:
         raise PlanningError("--seeds must be at least 1")
     results: list[SingleResult] = []
     registry = load_registry(args.templates, args.models)
+    if args.record:
+        check_output_file(args.record, "--record")
     observers = [_print_step]
     # rerun takes 0.4 s to import: only a run that records pays it.
     from ..recording.rerun_recorder import RerunRecorder
@@ -167,23 +171,29 @@ def run_deploy_one(args: argparse.Namespace) -> int:
     recorder = RerunRecorder(args.record, f"deploy-one-{soil.name}") if args.record else None
     if recorder is not None:
         observers.append(recorder)
-    try:
-        for seed in range(args.seed, args.seed + args.seeds):
-            print(f"== {soil.name}, {args.end_effector}, seed {seed}")
-            result = deploy_one(
-                soil,
-                args.end_effector,
-                seed,
-                extra_goal=args.goal,
-                observers=observers,
-                registry=registry,
-            )
-            results.append(result)
-            print("deployed" if result.execution.ok else "NOT deployed")
-    finally:
-        if recorder is not None:
-            recorder.close()
-            print(f"wrote {args.record}")
+    seed = args.seed
+    with interruptible():
+        try:
+            for seed in range(args.seed, args.seed + args.seeds):
+                print(f"== {soil.name}, {args.end_effector}, seed {seed}")
+                result = deploy_one(
+                    soil,
+                    args.end_effector,
+                    seed,
+                    extra_goal=args.goal,
+                    observers=observers,
+                    registry=registry,
+                )
+                results.append(result)
+                print("deployed" if result.execution.ok else "NOT deployed")
+        except Interrupted as exc:  # the recording keeps the seeds run so far
+            kept = f"; the recording so far is {args.record}" if recorder else ""
+            exc.detail = f"in seed {seed} ({len(results)} of {args.seeds} done){kept}"
+            raise
+        finally:
+            if recorder is not None:
+                recorder.close()
+                print(f"wrote {args.record}")
     tilts = [
         step.measurements["tilt_deg"]
         for r in results

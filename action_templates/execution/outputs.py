@@ -128,6 +128,29 @@ def replacing(path: Path) -> Iterator[Path]:
         temporary.unlink(missing_ok=True)
 
 
+@contextmanager
+def staged(folder: Path) -> Iterator[Path]:
+    """Yield a fresh private folder inside ``folder`` to write outputs into; when the block
+    ends without an exception, move every file in it onto its name in ``folder`` (each
+    atomically; a link there is replaced, a linked subfolder is not entered but replaced by a
+    real one); remove the private folder in any case."""
+    staging = Path(tempfile.mkdtemp(dir=folder, prefix=".staging-"))
+    try:
+        yield staging
+        for source in sorted(staging.rglob("*")):
+            target = folder / source.relative_to(staging)
+            if source.is_dir():
+                if target.is_symlink() or (target.exists() and not target.is_dir()):
+                    target.unlink()
+                target.mkdir(exist_ok=True)
+            else:
+                os.replace(source, target)
+    except OSError as exc:
+        raise _cannot(folder, "output", f"cannot be written: {exc.strerror}") from None
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
 def write_text(path: Path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; return ``path``."""
     with replacing(path) as temporary:
