@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import contextlib
 import tempfile
 import time
 import warnings
@@ -165,7 +166,12 @@ def solve(engine: str, up_problem, timeout_s: float) -> tuple[float, Steps | Non
         with Compiler(problem_kind=up_problem.kind, compilation_kind=kind) as compiler:
             compiled = compiler.compile(up_problem, kind)
         solved, back = compiled.problem, compiled.map_back_action_instance
-    with OneshotPlanner(name=engine) as planner:
+    # In a folder of its own: a planner stopped at its time limit leaves its files (output.sas).
+    with (
+        tempfile.TemporaryDirectory() as folder,
+        contextlib.chdir(folder),
+        OneshotPlanner(name=engine) as planner,
+    ):
         # unified-planning's PDDL reader types every PDDL function as real, so it flags the
         # integer drive costs as real ones, which Fast Downward's engine declines.
         planner.skip_checks = engine == "fast-downward"
