@@ -22,8 +22,8 @@ external planners. Prints one table of what this run measured; nothing is assert
 from __future__ import annotations
 
 import argparse
-import math
 import contextlib
+import math
 import tempfile
 import time
 import warnings
