@@ -26,6 +26,7 @@ from action_templates.campaign.runner import kept_rows, run_campaign, summary_ma
 from action_templates.campaign.trials import InsertionTrial, NetworkTrial
 from action_templates.cli import main
 from action_templates.errors import InputError
+from action_templates.execution.outputs import OutputFolder
 from action_templates.paths import PROJECT_ROOT, SOILS_DIR, WORLDS_DIR
 
 VARY = (parse_variation("soil.c1=20%"),)
@@ -133,6 +134,14 @@ def test_a_folder_that_is_no_campaign_is_refused(tmp_path: Path, capsys):
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and err.startswith(f"{out}: --out: ")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_a_folder_another_run_writes_into_is_refused(tmp_path: Path):
+    record_campaign(tmp_path, campaign_identity(_trials(2)))
+    busy = pytest.raises(InputError, match="another run is writing into it")
+    with OutputFolder(tmp_path, force=True), LocalPoolExecutor(1) as pool, busy:
+        run_campaign(_trials(2), pool, tmp_path)
+    assert not (tmp_path / "trials.csv").exists()
 
 
 def test_a_torn_last_row_runs_again(tmp_path: Path):
@@ -249,7 +258,7 @@ def test_a_stopped_campaign_keeps_its_rows_leaves_no_workers_and_resumes(
         last = (tmp_path / "stderr").read_text().strip().splitlines()[-1]
         name = signal.Signals(signum).name
         assert last == (
-            f"interrupted by {name}: {kept} of {TRIALS} trials kept in {path}; "
+            f"interrupted by {name} with {kept} of {TRIALS} trials kept in {path}; "
             "the same command resumes"
         )
     assert main([*args, "--workers", "2"]) == 0  # the same command finishes the campaign

@@ -1,16 +1,15 @@
 """What a campaign folder holds: ``campaign.json`` beside ``trials.csv``, checked on resume.
 
-The record names the command, the soil or layout (with the file's SHA-256), controllers,
-depths, pass mark, variations, seed, trial count and project version. A resume must match it
-in every field but two: the trial count may grow (trial *i* draws the same values whatever
-the count), and the file's path may change (its digest decides whether it is the same file).
-"""
+The record (written atomically) names the command, the soil or layout (with the file's
+SHA-256), controllers, depths, pass mark, hold, variations, seed, trial count and project
+version. A resume must match it in every field but two: the trial count may grow (trial *i*
+draws the same values whatever the count), and the file's path may change (its digest
+decides whether it is the same file)."""
 
 from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +17,7 @@ from typing import Any
 
 from .. import __version__
 from ..errors import InputError
+from ..execution.outputs import write_text
 from .draws import Variation
 from .trials import InsertionTrial, NetworkTrial
 
@@ -119,21 +119,11 @@ def check_folder(out: Path, identity: dict[str, Any]) -> None:
         )
 
 
-def write_text_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, then rename it into place."""
-    temporary = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with temporary.open("w", encoding="utf-8", newline="") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(temporary, path)
-
-
 def record_campaign(out: Path, identity: dict[str, Any]) -> None:
     """Check ``out`` (see :func:`check_folder`), create it, write its ``campaign.json``."""
     check_folder(out, identity)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        write_text_atomically(out / IDENTITY_FILE, json.dumps(identity, indent=2) + "\n")
     except OSError as exc:
-        raise InputError(out, None, "--out", f"cannot write: {exc.strerror or exc}") from None
+        raise InputError(out, None, "--out", f"cannot be written: {exc.strerror}") from None
+    write_text(out / IDENTITY_FILE, json.dumps(identity, indent=2) + "\n")

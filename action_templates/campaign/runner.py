@@ -1,11 +1,10 @@
 """Run a campaign's trials, keep every finished one on disk, sum them up.
 
 A campaign folder holds ``campaign.json`` (what the campaign is, see :mod:`.identity`) and
-``trials.csv``, a row per finished trial, appended as each finishes. An interrupted campaign
-keeps what it had; run again with the same arguments, it skips the trials already there. A
-row cut short (the process killed while writing it) or otherwise malformed is dropped from
-the file on resume, and its trial runs again.
-"""
+``trials.csv``, a row per finished trial, appended as each finishes; a run locks the folder.
+An interrupted campaign keeps what it had; run again with the same arguments, it skips the
+trials already there. A row cut short (the process killed while writing it) or otherwise
+malformed is dropped from the file on resume, and its trial runs again."""
 
 from __future__ import annotations
 
@@ -17,11 +16,12 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from ..execution.outputs import OutputFolder, write_text
 from ..experiment.insertion import warm_up
 from ..experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from ..soil.parameters import resolve_soil
 from .executors import TrialExecutor
-from .identity import campaign_identity, record_campaign, write_text_atomically
+from .identity import campaign_identity, record_campaign
 from .trials import InsertionTrial, NetworkTrial, run_trial
 
 #: The soil the kernels are warmed up in (any soil exercises the same kernels).
@@ -43,7 +43,7 @@ def _write_rows(path: Path, header: Sequence[str], rows: Sequence[dict[str, Any]
         _csv_line(header, dict(zip(header, header, strict=True))),
         *(_csv_line(header, row) for row in rows),
     ]
-    write_text_atomically(path, "".join(lines))
+    write_text(path, "".join(lines))
 
 
 def _complete(row: dict[str, str]) -> bool:
@@ -92,11 +92,23 @@ def run_campaign(
 ) -> list[dict[str, Any]]:
     """Run the trials not yet in ``out/trials.csv``; return every row, old and new.
 
-    ``out`` must be new, empty or this campaign's own folder (``InputError`` otherwise).
+    ``out`` must be new, empty or this campaign's own folder, and no other run may be
+    writing into it (``InputError`` otherwise)."""
+    record_campaign(out, campaign_identity(trials))
+    with OutputFolder(out, force=True):  # locked while the trials run
+        return _run_trials(trials, executor, out / TRIALS_FILE, progress)
+
+
+def _run_trials(
+    trials: Sequence[InsertionTrial | NetworkTrial],
+    executor: TrialExecutor,
+    path: Path,
+    progress: Callable[[str, float], None] | None,
+) -> list[dict[str, Any]]:
+    """Run the trials not in ``path`` yet, appending their rows; return every row.
+
     The control loop's compiled kernels are made ready here first, so the workers load them
     from the cache instead of all compiling them at once on a fresh install."""
-    record_campaign(out, campaign_identity(trials))
-    path = out / TRIALS_FILE
     header, old = kept_rows(path)
     finished = {_row_key(row) for row in old}
     todo = [t for t in trials if _trial_key(t) not in finished]

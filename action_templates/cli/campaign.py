@@ -3,25 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from ..campaign.draws import INSERTION_KEYS, NETWORK_KEYS, parse_variation
 from ..campaign.executors import DaskExecutor, LocalPoolExecutor, TrialExecutor
-from ..campaign.identity import campaign_identity, default_folder, write_text_atomically
-from ..campaign.interrupts import Terminated, sigterm_raises
+from ..campaign.identity import campaign_identity, default_folder
 from ..campaign.runner import TRIALS_FILE, kept_rows, run_campaign, summary_markdown
 from ..campaign.trials import PASS_MM, InsertionTrial, NetworkTrial, check_variations
 from ..control import CONTROLLER_NAMES
 from ..errors import InputError
+from ..execution.interrupts import Interrupted, interruptible
+from ..execution.outputs import write_text
 from ..network.layout import load_layout
 from ..plots import plot_campaign
 from ..progress import ProgressBar
 from ..soil.parameters import resolve_soil
-
-#: Exit statuses of a stopped campaign: 128 + the signal's number, as a shell reports it.
-EXIT_INTERRUPTED = 130
-EXIT_TERMINATED = 143
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -135,22 +131,21 @@ def run_campaign_command(args: argparse.Namespace) -> int:
             for trial in range(args.trials)
         ]
     out = args.out or default_folder(campaign_identity(trials))
-    try:
-        with sigterm_raises(), _executor(args) as executor:
-            rows = run_campaign(trials, executor, out, ProgressBar("campaign"))
-    except KeyboardInterrupt as stop:
-        kept = len(kept_rows(out / TRIALS_FILE)[1])
-        how = "SIGTERM" if isinstance(stop, Terminated) else "SIGINT"
-        print(
-            f"interrupted by {how}: {kept} of {len(trials)} trials kept in {out / TRIALS_FILE}; "
-            "the same command resumes",
-            file=sys.stderr,
-        )
-        return EXIT_TERMINATED if isinstance(stop, Terminated) else EXIT_INTERRUPTED
+    with interruptible():
+        try:
+            with _executor(args) as executor:  # a signal ends the workers at once
+                rows = run_campaign(trials, executor, out, ProgressBar("campaign"))
+        except Interrupted as stop:  # printed with this, exit 130 or 143
+            kept = len(kept_rows(out / TRIALS_FILE)[1])
+            stop.detail = (
+                f"with {kept} of {len(trials)} trials kept in {out / TRIALS_FILE}; "
+                "the same command resumes"
+            )
+            raise
     varied = ", ".join(args.vary) or "nothing"
     title = f"{name}, {len(trials)} trials, seed {args.seed}, vary {varied}"
     summary = summary_markdown(rows, title)
-    write_text_atomically(out / "summary.md", summary)
+    write_text(out / "summary.md", summary)
     plot_campaign(rows, out / "campaign.png", title)
     print(summary, end="")
     print(f"wrote {out / TRIALS_FILE}, {out / 'summary.md'}, {out / 'campaign.png'}")
