@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .errors import InputError
+from .yamlio import brief, read_input
 
 
 @dataclass(frozen=True)
@@ -36,12 +37,7 @@ def _meta_value(text: str) -> Any:
 def read_table(path: str | Path, required: tuple[str, ...]) -> Table:
     """Read a CSV whose first non-comment line names the columns; all cells must be finite."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, None, "(file)", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, "(file)", f"cannot read: {exc}") from None
+    text = read_input(path)
     meta: dict[str, Any] = {}
     header: list[str] | None = None
     rows: list[list[float]] = []
@@ -58,7 +54,8 @@ def read_table(path: str | Path, required: tuple[str, ...]) -> Table:
             header = [name.strip() for name in row]
             missing = [name for name in required if name not in header]
             if missing:
-                raise InputError(path, number, missing[0], f"missing column (have: {row})")
+                have = brief(", ".join(header), 120)
+                raise InputError(path, number, missing[0], f"missing column (have: {have})")
             continue
         if len(row) != len(header):
             raise InputError(path, number, "(row)", f"{len(row)} cells, header has {len(header)}")
@@ -67,9 +64,9 @@ def read_table(path: str | Path, required: tuple[str, ...]) -> Table:
             try:
                 value = float(cell)
             except ValueError:
-                raise InputError(path, number, name, f"not a number: {cell!r}") from None
+                raise InputError(path, number, name, f"not a number: {brief(cell)}") from None
             if not math.isfinite(value):
-                raise InputError(path, number, name, f"not a finite number: {cell!r}")
+                raise InputError(path, number, name, f"not a finite number: {brief(cell)}")
             values.append(value)
         rows.append(values)
         lines.append(number)

@@ -7,16 +7,21 @@ mistake anywhere is reported the same way: ``file:line: field: message``.
 from __future__ import annotations
 
 import json
+import math
+import os
+import re
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import jsonschema
 import yaml
 
 from .errors import InputError
+from .limits import ENVIRONMENT_VARIABLE, Limits, limits
 from .paths import SCHEMAS_DIR
 
 FieldPath = tuple[str | int, ...]
@@ -52,22 +57,173 @@ class Document:
         return InputError(self.path, self.line_of(path), field_name(path), message)
 
 
+TIMESTAMP_TAG = "tag:yaml.org,2002:timestamp"
+#: The explicit tags a file may use: plain YAML only (no timestamps, sets or Python objects).
+_SCALAR_TAGS = ("int", "float", "bool", "null")
+_TAG_PREFIX = "tag:yaml.org,2002:"
+#: Characters no string in an input file may hold: C0 and C1 controls but tab, newline and
+#: carriage return, DEL, and the bidirectional overrides (which make text read differently).
+_CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+#: A mapping key: text without control characters, tabs or line breaks, and this long at most.
+KEY_CHARS = 256
+#: The largest integer a file may hold.
+MAX_INT = 2**63
+
+
+def brief(value: Any, width: int = 60) -> str:
+    """Return ``repr(value)`` cut to about ``width`` characters, saying how long it was."""
+    if isinstance(value, dict | list | tuple) and len(repr(value)) > width:
+        return f"a {type(value).__name__} of {len(value)} items"
+    text = repr(value)
+    if len(text) <= width:
+        return text
+    size = f"{len(value)} characters" if isinstance(value, str) else f"{len(text)} characters"
+    return f"{text[:width]}… ({size})"
+
+
+def _short_tag(tag: str) -> str:
+    return "!!" + tag.removeprefix(_TAG_PREFIX) if tag.startswith(_TAG_PREFIX) else tag
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, bounded: nesting depth, nodes after expanding aliases, string
+    length; no recursive aliases, timestamps or other tags than plain YAML's; integers below
+    2⁶³, floats finite, no control characters."""
+
+    yaml_implicit_resolvers: ClassVar[dict[str, list]] = {
+        first: [(tag, regexp) for tag, regexp in resolvers if tag != TIMESTAMP_TAG]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+
+    def __init__(self, text: str, name: str, limits: Limits) -> None:
+        super().__init__(text)
+        self.name = name
+        self.limits = limits
+        self.depth = 0
+        self.open_anchors: set[str] = set()
+        self.weights: dict[int, int] = {}
+
+    def fail(self, event: yaml.Event, message: str) -> InputError:
+        """Return an error at ``event``'s line."""
+        return InputError(self.name, event.start_mark.line + 1, "yaml", message)
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        """Compose one node, checking its tag, depth, size and (for a scalar) its value."""
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self.open_anchors:
+                raise self.fail(event, f"the alias *{brief(event.anchor)} refers to itself")
+            return super().compose_node(parent, index)
+        self._check_tag(event)
+        self.depth += 1
+        if self.depth > self.limits.yaml_depth:
+            raise self.fail(
+                event, f"nested deeper than {self.limits.yaml_depth} lists and mappings"
+            )
+        anchor = event.anchor
+        if anchor is not None:
+            self.open_anchors.add(anchor)
+        node = super().compose_node(parent, index)
+        self.open_anchors.discard(anchor)
+        self.depth -= 1
+        self._weigh(node, event)
+        if isinstance(node, yaml.ScalarNode):
+            self._check_scalar(node, event)
+        return node
+
+    def _check_tag(self, event: yaml.Event) -> None:
+        tag = event.tag
+        if tag is None or tag == "!":
+            return
+        short = tag.removeprefix(_TAG_PREFIX)
+        if isinstance(event, yaml.ScalarEvent) and short in _SCALAR_TAGS:
+            implicit = self.resolve(yaml.ScalarNode, event.value, (True, False))
+            implicit = implicit.removeprefix(_TAG_PREFIX)
+            if implicit != short and not (short == "float" and implicit == "int"):
+                raise self.fail(event, f"{brief(event.value)} is not a valid {_short_tag(tag)}")
+            return
+        allowed = {
+            yaml.ScalarEvent: "str",
+            yaml.SequenceStartEvent: "seq",
+            yaml.MappingStartEvent: "map",
+        }
+        if allowed.get(type(event)) != short:
+            raise self.fail(
+                event,
+                f"the tag {brief(_short_tag(tag), 40)} is not allowed here (plain YAML only: "
+                "text, numbers, true/false, null, lists and mappings)",
+            )
+
+    def _weigh(self, node: yaml.Node, event: yaml.Event) -> None:
+        """Count the nodes below ``node`` with aliases expanded; refuse too many."""
+        if isinstance(node, yaml.ScalarNode):
+            weight = 1
+        elif isinstance(node, yaml.SequenceNode):
+            weight = 1 + sum(self.weights[id(item)] for item in node.value)
+        else:
+            weight = 1 + sum(self.weights[id(k)] + self.weights[id(v)] for k, v in node.value)
+        if weight > self.limits.yaml_nodes:
+            raise self.fail(
+                event,
+                f"expands to more than {self.limits.yaml_nodes} values (aliases counted "
+                f"each time they are used)",
+            )
+        self.weights[id(node)] = weight
+
+    def _check_scalar(self, node: yaml.ScalarNode, event: yaml.Event) -> None:
+        tag = node.tag.removeprefix(_TAG_PREFIX)
+        value = node.value
+        if tag == "int":
+            if len(value) > 40 or abs(self.construct_yaml_int(node)) >= MAX_INT:
+                raise self.fail(event, f"the integer {brief(value, 30)} is out of range")
+        elif tag == "float":
+            if not math.isfinite(self.construct_yaml_float(node)):
+                raise self.fail(event, f"{brief(value, 30)} is not a finite number")
+        elif tag == "str":
+            if len(value) > self.limits.string_chars:
+                raise self.fail(
+                    event,
+                    f"a string of {len(value)} characters (at most {self.limits.string_chars})",
+                )
+            bad = _CONTROL.search(value)
+            if bad is not None:
+                raise self.fail(
+                    event, f"{brief(value, 40)} holds the control character {bad.group()!r}"
+                )
+
+
 def _record_lines(
-    loader: yaml.SafeLoader, node: yaml.Node, path: FieldPath, lines: dict[FieldPath, int]
+    loader: _StrictLoader, node: yaml.Node, path: FieldPath, lines: dict[FieldPath, int]
 ) -> Iterator[InputError]:
-    """Record the line of every key below ``node``; yield an error for each duplicate key."""
+    """Record the line of every key below ``node``; yield an error for each duplicate key
+    and each key that is not a short line of text."""
     lines.setdefault(path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
-        seen: set[Any] = set()
+        seen: set[str] = set()
         for key_node, value_node in node.value:
             key = loader.construct_object(key_node, deep=True)
-            child = (*path, str(key))
-            if key in seen:
+            line = key_node.start_mark.line + 1
+            if not isinstance(key, str):
                 yield InputError(
-                    loader.name, key_node.start_mark.line + 1, field_name(child), "duplicate key"
+                    loader.name,
+                    line,
+                    field_name(path),
+                    f"the key {brief(key, 40)} is not text (keys are names)",
                 )
+                return
+            if len(key) > KEY_CHARS or any(c in key for c in "\t\n\r"):
+                yield InputError(
+                    loader.name,
+                    line,
+                    field_name(path),
+                    f"the key {brief(key, 40)} is not a name on one line",
+                )
+                return
+            child = (*path, key)
+            if key in seen:
+                yield InputError(loader.name, line, field_name(child), "duplicate key")
             seen.add(key)
-            lines[child] = key_node.start_mark.line + 1
+            lines[child] = line
             yield from _record_lines(loader, value_node, child, lines)
     elif isinstance(node, yaml.SequenceNode):
         for index, item in enumerate(node.value):
@@ -77,37 +233,86 @@ def _record_lines(
 
 
 def parse_document(text: str, path: str | Path) -> Document:
-    """Parse YAML ``text`` read from ``path``; raise :class:`InputError` on a syntax error."""
-    loader = yaml.SafeLoader(text)
-    loader.name = str(path)
+    """Parse YAML ``text`` read from ``path``; raise :class:`InputError` on a syntax error
+    or on anything the strict loader refuses."""
+    try:
+        loader = _StrictLoader(text, str(path), limits())
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        raise InputError(
+            path, line, "yaml", f"the character {chr(exc.character)!r} is not allowed"
+        ) from None
     try:
         node = loader.get_single_node()
         if node is None:
             raise InputError(path, 1, "(document)", "the file is empty")
         lines: dict[FieldPath, int] = {}
-        for duplicate in _record_lines(loader, node, (), lines):
-            raise duplicate
+        for problem in _record_lines(loader, node, (), lines):
+            raise problem
         data = loader.construct_document(node)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         raise InputError(path, line, "yaml", f"syntax error: {exc.problem}") from None
     except yaml.YAMLError as exc:
-        raise InputError(path, None, "yaml", f"cannot parse: {exc}") from None
+        raise InputError(path, None, "yaml", f"cannot parse: {brief(str(exc), 120)}") from None
     finally:
         loader.dispose()
     return Document(Path(path), data, lines)
 
 
+def read_input(path: str | Path, what: str = "(file)") -> str:
+    """Return the text of the input file ``path``: a regular file of at most the
+    ``file_bytes`` limit, in UTF-8; raise :class:`InputError` otherwise (without waiting on
+    a FIFO or reading a device)."""
+    check_path_text(path, None, what, str(path))
+    limit = limits().file_bytes
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise InputError(path, None, what, "no such file") from None
+    except OSError as exc:
+        raise InputError(path, None, what, f"cannot read: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as stream:
+        info = os.fstat(stream.fileno())
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+            raise InputError(path, None, what, f"{kind}: an input must be a regular file")
+        if info.st_size > limit:
+            raise InputError(
+                path,
+                None,
+                what,
+                f"{info.st_size} bytes, more than the limit {limit} "
+                f"(raise it with {ENVIRONMENT_VARIABLE}=file_bytes=N)",
+            )
+        raw = stream.read(limit + 1)
+    if len(raw) > limit:
+        raise InputError(path, None, what, f"more than the limit of {limit} bytes")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise InputError(path, line, what, f"not UTF-8 text (byte {exc.start})") from None
+
+
+def check_path_text(file: str | Path, line: int | None, field: str, text: str) -> None:
+    """Raise :class:`InputError` unless ``text`` can name a file: no NUL or control
+    characters, at most 4096 characters and 255 bytes a component."""
+    problem = None
+    if _CONTROL.search(text) is not None:
+        problem = "holds a control character"
+    elif len(text) > 4096:
+        problem = f"is {len(text)} characters long"
+    elif any(len(part.encode("utf-8", "replace")) > 255 for part in text.split("/")):
+        problem = "has a component longer than 255 bytes"
+    if problem is not None:
+        raise InputError(file, line, field, f"the path {brief(text, 50)} {problem}")
+
+
 def load_document(path: str | Path) -> Document:
     """Read and parse the YAML file at ``path``."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(path, None, "(file)", "no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, "(file)", f"cannot read: {exc}") from None
-    return parse_document(text, path)
+    return parse_document(read_input(path), path)
 
 
 @cache
@@ -117,24 +322,31 @@ def load_schema(name: str) -> dict[str, Any]:
 
 
 def _describe(error: jsonschema.ValidationError, doc: Document) -> InputError:
-    """Turn one schema violation into a ``file:line: field: message`` error."""
+    """Turn one schema violation into a ``file:line: field: message`` error that quotes the
+    offending value briefly (never a whole file)."""
     path: FieldPath = tuple(error.absolute_path)
     instance = error.instance
+    rule = error.validator_value
     if error.validator == "additionalProperties" and isinstance(instance, dict):
         allowed = set(error.schema.get("properties", {}))
         unknown = sorted(str(k) for k in instance if k not in allowed)
         hint = f" (allowed: {', '.join(sorted(allowed))})" if allowed else ""
         return doc.error((*path, unknown[0]), f"unknown field{hint}")
     if error.validator == "required":
-        missing = str(error.message).split("'")[1]
+        missing = next(name for name in rule if name not in instance)
         return doc.error(path, f"missing required field '{missing}'")
     if error.validator == "type":
-        expected = error.validator_value
-        expected = " or ".join(expected) if isinstance(expected, list) else expected
-        return doc.error(path, f"expected {expected}, got {type(instance).__name__} {instance!r}")
+        expected = " or ".join(rule) if isinstance(rule, list) else rule
+        return doc.error(
+            path, f"expected {expected}, got {type(instance).__name__} {brief(instance)}"
+        )
     if error.validator in ("oneOf", "anyOf") and "description" in error.schema:
-        return doc.error(path, f"{instance!r} is not {error.schema['description']}")
-    return doc.error(path, error.message)
+        return doc.error(path, f"{brief(instance)} is not {error.schema['description']}")
+    message = error.message  # jsonschema's, which begins with the value's repr
+    shown = repr(instance)
+    if message.startswith(shown):
+        message = brief(instance) + message[len(shown) :]
+    return doc.error(path, brief(message, 200)[1:-1] if len(message) > 200 else message)
 
 
 def validate(doc: Document, schema_name: str) -> None:

@@ -57,7 +57,7 @@ def _line_of(path, text: str) -> int:
         ({"colour": "red"}, "colour", "unknown field"),
         ({"density_kg_m3": -5}, "density_kg_m3", "less than or equal to the minimum"),
         ({"density_kg_m3": "heavy"}, "density_kg_m3", "expected number, got str"),
-        ({"friction_angle_deg": 90}, "friction_angle_deg", "greater than or equal to the maximum"),
+        ({"friction_angle_deg": 75}, "friction_angle_deg", "greater than the maximum of 70"),
         ({"gravity": "jupiter"}, "gravity", "earth, moon, mars or a positive number"),
         ({"gravity": -1.0}, "gravity", "earth, moon, mars or a positive number"),
         ({"grain_diameter_mm": [2, 0.5]}, "grain_diameter_mm", "min > max"),

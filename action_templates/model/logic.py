@@ -6,7 +6,9 @@ import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
-_ATOM = re.compile(r"^\s*(not\s+)?([a-z][a-z0-9_]*)\s*\(\s*([^()]*?)\s*\)\s*$")
+#: An atom, matched against the stripped text; no two parts of the pattern can match the
+#: same characters, so matching takes time linear in the text's length.
+_ATOM = re.compile(r"(not\s+)?([a-z][a-z0-9_]*)\s*\(([^()]*)\)")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -74,14 +76,15 @@ class Literal:
 
 def parse_literal(text: str) -> Literal:
     """Parse ``pred(a, b)`` or ``not pred(a)``; raise :class:`LogicError` if malformed."""
-    match = _ATOM.match(text) if isinstance(text, str) else None
+    match = _ATOM.fullmatch(text.strip()) if isinstance(text, str) else None
     if match is None:
-        raise LogicError(f"expected 'predicate(arg, ...)' or 'not predicate(...)', got {text!r}")
+        shown = repr(text) if len(repr(text)) <= 60 else f"{repr(text)[:60]}…"
+        raise LogicError(f"expected 'predicate(arg, ...)' or 'not predicate(...)', got {shown}")
     negated, name, inside = match.groups()
     args = tuple(a.strip() for a in inside.split(",")) if inside.strip() else ()
     for arg in args:
         if not _NAME.match(arg):
-            raise LogicError(f"argument {arg!r} of {name} is not a name")
+            raise LogicError(f"argument {arg[:40]!r} of {name} is not a name")
     return Literal(name, args, positive=negated is None)
 
 

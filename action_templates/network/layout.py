@@ -33,11 +33,12 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..limits import limits
 from ..model.logic import Fact, LogicError, parse_fact, parse_literal
 from ..soil.parameters import GRAVITY_M_S2, Soil, load_soil, resolve_soil, shipped_soil_names
 from ..survey.refraction import TwoLayer
 from ..survey.waveforms import ShotSettings
-from ..yamlio import Document, load_document, validate
+from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
 
 XY = tuple[float, float]
 STATION_VARIABLE = "s"  # the variable of a station goal: the receiver's site object
@@ -196,15 +197,22 @@ def from_bearing(origin: XY, distance_m: float, bearing_deg: float) -> XY:
 
 
 def _soil(doc: Document, where: tuple, name: str) -> Soil:
-    """Return a shipped soil by name, or a soil file given relative to the layout."""
+    """Return a shipped soil by name, or a soil file given relative to the layout; a soil
+    file's own mistake is reported at the layout's line too, briefly."""
     if name.endswith((".yaml", ".yml")):
+        check_path_text(doc.path, doc.line_of(where), field_name(where), name)
         path = Path(name) if Path(name).is_absolute() else doc.path.parent / name
         if not path.is_file():
-            raise doc.error(where, f"no such soil file: {path}")
-        return load_soil(path)
+            raise doc.error(where, f"no such soil file: {brief(str(path), 120)}")
+        try:
+            return load_soil(path)
+        except InputError as exc:
+            raise doc.error(where, f"not a usable soil file: {exc}") from None
     if name not in shipped_soil_names():
         known = ", ".join(shipped_soil_names())
-        raise doc.error(where, f"unknown soil {name!r} (shipped: {known}; or a path to a .yaml)")
+        raise doc.error(
+            where, f"unknown soil {brief(name)} (shipped: {known}; or a path to a .yaml)"
+        )
     return resolve_soil(name)
 
 
@@ -218,11 +226,11 @@ def _goals(doc: Document, kind: str) -> tuple[str, ...]:
         except LogicError as exc:
             raise doc.error(where, str(exc)) from None
         if not literal.positive:
-            raise doc.error(where, f"a goal cannot be negated: {text!r}")
+            raise doc.error(where, f"a goal cannot be negated: {brief(text)}")
         if kind == "station_goals":
             others = [arg for arg in literal.args if arg != STATION_VARIABLE]
             if others or not literal.args:
-                got = repr(others[0]) if others else "no argument"
+                got = brief(others[0]) if others else "no argument"
                 raise doc.error(
                     where,
                     f"a station goal is over the one variable {STATION_VARIABLE!r} "
@@ -240,7 +248,8 @@ def layout_from_document(doc: Document) -> Layout:
     def claim(name: str, where: tuple) -> None:
         if name in names:
             raise doc.error(
-                where, f"the name {name!r} is used twice (also at line {doc.line_of(names[name])})"
+                where,
+                f"the name {brief(name)} is used twice (also at line {doc.line_of(names[name])})",
             )
         names[name] = where
 
@@ -259,14 +268,16 @@ def layout_from_document(doc: Document) -> Layout:
             source = by_name.get(r["from"])
             if source is None:
                 known = ", ".join(by_name)
-                raise doc.error(("receivers", i, "from"), f"no source {r['from']!r} ({known})")
+                raise doc.error(
+                    ("receivers", i, "from"), f"no source {brief(r['from'])} ({brief(known)})"
+                )
             position = from_bearing(source.position, r["distance_m"], r["bearing_deg"])
         code = r.get("code", r["name"])
         if not STATION_CODE.fullmatch(code):
             field_name = "code" if "code" in r else "name"
             raise doc.error(
                 ("receivers", i, field_name),
-                f"{code!r} is not an FDSN station code (1–5 characters A–Z, 0–9)"
+                f"{brief(code)} is not an FDSN station code (1–5 characters A–Z, 0–9)"
                 + ("" if "code" in r else "; give the receiver a 'code'"),
             )
         where = ("receivers", i, "code" if "code" in r else "name")
@@ -299,6 +310,7 @@ def layout_from_document(doc: Document) -> Layout:
         craters=_features(terrain_data.get("craters", 0)),
         rocks=_features(terrain_data.get("rocks", 0)),
     )
+    _check_work(doc, terrain, len(receivers))
     margin = 1.0
     for where, point in [
         (("lander", "position"), lander),
@@ -326,7 +338,7 @@ def layout_from_document(doc: Document) -> Layout:
     if not NETWORK_CODE.fullmatch(network_code):
         raise doc.error(
             ("network_code",),
-            f"{network_code!r} is not an FDSN network code (1–2 characters A–Z, 0–9)",
+            f"{brief(network_code)} is not an FDSN network code (1–2 characters A–Z, 0–9)",
         )
     tol = data["tolerances"]
     rover = data.get("rover", {})
@@ -365,6 +377,29 @@ def layout_from_document(doc: Document) -> Layout:
     )
 
 
+def _check_work(doc: Document, terrain: TerrainSpec, receivers: int) -> None:
+    """Refuse a layout whose terrain, features, receivers or survey shots exceed the
+    limits (:mod:`action_templates.limits`), with the estimate."""
+    bound = limits()
+    (sx, sy), resolution = terrain.size_m, terrain.resolution_m
+    height_grid = (sx / resolution + 1) * (sy / resolution + 1)
+    route_grid = (sx + 1) * (sy + 1)  # the route's 1 m grid
+    checks = [
+        ("cells", max(height_grid, route_grid), ("world", "terrain", "size_m")),
+        ("receivers", receivers, ("receivers",)),
+    ]
+    for name in ("rocks", "craters"):
+        given = getattr(terrain, name)
+        count = given if isinstance(given, int) else len(given)
+        checks.append((name, count, ("world", "terrain", name)))
+    survey = doc.data.get("survey") or {}
+    spacing = float(survey.get("shot_spacing_m", 0.0))
+    if spacing > 0:
+        checks.append(("shots", math.hypot(sx, sy) / spacing, ("survey", "shot_spacing_m")))
+    for name, estimate, where in checks:
+        bound.check(name, estimate, str(doc.path), doc.line_of(where), field_name(where))
+
+
 def _origin(doc: Document) -> dict[str, Any] | None:
     """Return the origin with its longitude normalised to (−180°, 180°] and its body the
     layout's (an origin naming another body is refused)."""
@@ -374,7 +409,7 @@ def _origin(doc: Document) -> dict[str, Any] | None:
     body = origin.get("body", doc.data["body"])
     if body != doc.data["body"]:
         raise doc.error(
-            ("origin", "body"), f"{body!r} is not the layout's body {doc.data['body']!r}"
+            ("origin", "body"), f"{brief(body)} is not the layout's body {doc.data['body']!r}"
         )
     lon = math.remainder(float(origin["lon_deg"]), 360.0)
     return {**origin, "body": body, "lon_deg": 180.0 if lon == -180.0 else lon}
@@ -418,7 +453,7 @@ def _start_time(doc: Document) -> datetime | None:
         when = datetime.fromisoformat(str(text).replace("Z", "+00:00"))
     except ValueError:
         raise doc.error(
-            ("start_time",), f"{text!r} is not an ISO 8601 time (e.g. 2027-03-01T06:00:00Z)"
+            ("start_time",), f"{brief(text)} is not an ISO 8601 time (e.g. 2027-03-01T06:00:00Z)"
         ) from None
     return when.replace(tzinfo=UTC) if when.tzinfo is None else when.astimezone(UTC)
 

@@ -35,6 +35,8 @@ from .feme import SPIKE_DIAMETER_M, SPIKE_LENGTH_M
 from .parameters import Soil
 
 YADE_SCRIPT = Path(__file__).with_name("yade_penetration.py")
+#: The fewest samples below the surface a trace may have (its quadratic has two constants).
+MIN_TRACE_ROWS = 3
 INSTALL_HINT = "install YADE-DEM with 'apt-get install yade' (Debian/Ubuntu package 'yade')"
 
 ProgressCallback = Callable[[str, float], None]
@@ -142,12 +144,20 @@ class DemTrace:
 def read_dem_trace(path: str | Path) -> DemTrace:
     """Read a trace CSV written by the YADE script (columns ``depth_m,force_n``)."""
     table = read_table(path, ("depth_m", "force_n"))
+    below = int(np.count_nonzero(table.columns["depth_m"] > 0))
+    if below < MIN_TRACE_ROWS:
+        raise InputError(
+            path,
+            None,
+            "depth_m",
+            f"{below} rows below the surface; a trace needs at least {MIN_TRACE_ROWS} to fit",
+        )
     return DemTrace(table.columns["depth_m"], table.columns["force_n"], table.meta)
 
 
 def ensemble_paths(folder: str | Path) -> list[Path]:
     """Return the trace files of an ensemble folder (``seed_N.csv``), by seed."""
-    found = Path(folder).glob("seed_*.csv")
+    found = [p for p in Path(folder).glob("seed_*.csv") if p.stem[5:].isdigit()]
     return sorted(found, key=lambda p: int(p.stem.removeprefix("seed_")))
 
 

@@ -11,10 +11,13 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..paths import SOILS_DIR
-from ..yamlio import Document, load_document, validate
+from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
 
 #: The paper's three laboratory samples (Sec. 4).
 PAPER_SOILS = ("basalt_rocks", "clay_particles", "martian_simulant")
+
+#: φ + δ must stay below this, degrees: the FEME's failure wedge has no solution beyond.
+MAX_FRICTION_SUM_DEG = 90.0
 
 #: Surface gravity in m/s². Moon: the value the paper uses for Fig. 2; Mars: IAU mean value.
 GRAVITY_M_S2: dict[str, float] = {"earth": 9.80665, "moon": 1.62519, "mars": 3.72076}
@@ -81,6 +84,13 @@ def soil_from_document(doc: Document) -> Soil:
     grains = tuple(float(v) for v in data["grain_diameter_mm"])
     if grains[0] > grains[1]:
         raise doc.error(("grain_diameter_mm",), f"[min, max] with min > max: {list(grains)}")
+    phi, delta = data["friction_angle_deg"], data["soil_tool_friction_deg"]
+    if phi + delta >= MAX_FRICTION_SUM_DEG:
+        raise doc.error(
+            ("soil_tool_friction_deg",),
+            f"φ + δ = {phi:g}° + {delta:g}° must stay below {MAX_FRICTION_SUM_DEG:g}° "
+            "(the failure wedge of the FEME has no solution beyond)",
+        )
     gravity = data["gravity"]
     gravity_m_s2 = GRAVITY_M_S2[gravity] if isinstance(gravity, str) else float(gravity)
     empirical = None
@@ -92,9 +102,13 @@ def soil_from_document(doc: Document) -> Soil:
         paths = {}
         for key in ("profile", "ensemble"):
             given = fields.pop(key, None)
+            if given is not None:
+                where = ("dem", key)
+                check_path_text(doc.path, doc.line_of(where), field_name(where), given)
             paths[key] = None if given is None else (doc.path.parent / given).resolve()
         if paths["ensemble"] is not None and not paths["ensemble"].is_dir():
-            raise doc.error(("dem", "ensemble"), f"no such folder: {paths['ensemble']}")
+            shown = brief(str(paths["ensemble"]), 120)
+            raise doc.error(("dem", "ensemble"), f"no such folder: {shown}")
         dem = DemMaterial(**{k: float(v) for k, v in fields.items()}, **paths)
     has_trace = dem is not None and (dem.profile is not None or dem.ensemble is not None)
     if data["preferred_model"] == "dem" and not has_trace:
@@ -132,11 +146,12 @@ def shipped_soil_names() -> list[str]:
 
 def resolve_soil(name_or_path: str | Path) -> Soil:
     """Load a soil given a file path or the name of a shipped soil (``lunar_regolith``)."""
-    candidate = Path(name_or_path)
+    text = str(name_or_path)
+    if text in shipped_soil_names():
+        return load_soil(SOILS_DIR / f"{text}.yaml")
+    check_path_text(brief(text, 40), None, "soil", text)
+    candidate = Path(text)
     if candidate.suffix in (".yaml", ".yml") or candidate.exists():
         return load_soil(candidate)
-    shipped = SOILS_DIR / f"{name_or_path}.yaml"
-    if shipped.is_file():
-        return load_soil(shipped)
     known = ", ".join(shipped_soil_names())
-    raise InputError(name_or_path, None, "soil", f"unknown soil (shipped: {known})")
+    raise InputError(text[:200], None, "soil", f"unknown soil (shipped: {known})")
