@@ -18,6 +18,7 @@ and the field.
 from __future__ import annotations
 
 import dataclasses
+import os
 import typing
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -34,7 +35,7 @@ from ..model.logic import (
     parse_literal,
 )
 from ..paths import PROJECT_ROOT
-from ..yamlio import Document, load_document, validate
+from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
 from .deployment import DeploymentProblem, deployment_problem
 from .models import ModelError, check_folders, load_model
 from .postconditions import Postcondition, parse_postcondition
@@ -122,14 +123,29 @@ class Registry:
         return [t for t in self.templates.values() if t.from_user_folder]
 
 
+def _yaml_files(folder: Path) -> list[Path]:
+    """Return the YAML files below ``folder``, sorted, not following linked folders (so a
+    link loop ends), each by its real path."""
+    found = []
+    for top, dirs, names in os.walk(folder):
+        dirs.sort()
+        found += [
+            Path(os.path.realpath(Path(top, name)))
+            for name in sorted(names)
+            if name.endswith((".yaml", ".yml"))
+        ]
+    return found
+
+
 def _documents(folders: Sequence[Path]) -> list[Document]:
     """Return every YAML file in the folders, each file once."""
     files: dict[Path, None] = {}
     for folder in folders:
+        check_path_text(str(folder)[:200], None, "--templates", str(folder))
         folder = Path(folder)
         if not folder.is_dir():
             raise InputError(folder, None, "--templates", "not a folder")
-        files.update(dict.fromkeys(p.resolve() for p in sorted(folder.rglob("*.y*ml"))))
+        files.update(dict.fromkeys(_yaml_files(folder)))
     return [load_document(p) for p in files]
 
 
@@ -137,7 +153,7 @@ def _kind(doc: Document) -> str:
     kind = doc.data.get("kind") if isinstance(doc.data, dict) else None
     if kind not in ("vocabulary", "object_class", "action_template"):
         raise doc.error(
-            ("kind",), f"expected vocabulary, object_class or action_template, got {kind!r}"
+            ("kind",), f"expected vocabulary, object_class or action_template, got {brief(kind)}"
         )
     return kind
 
@@ -155,30 +171,39 @@ def _vocabulary(docs: Sequence[Document]) -> Vocabulary:
     for doc in docs:
         for name, parent in doc.data.get("types", {}).items():
             if parent is not None and parent not in types:
-                raise doc.error(("types", name), f"unknown parent type {parent!r}")
+                raise doc.error(("types", name), f"unknown parent type {brief(parent)}")
+            cycle = _cycle(parents, name)
+            if cycle:
+                raise doc.error(("types", name), f"the types' parents form a loop: {cycle}")
         for name, args in doc.data.get("predicates", {}).items():
             for i, kind in enumerate(args):
                 if kind not in types:
-                    raise doc.error(("predicates", name, i), f"unknown type {kind!r}")
+                    raise doc.error(("predicates", name, i), f"unknown type {brief(kind)}")
     return Vocabulary(types, predicates)
+
+
+def _cycle(parents: Mapping[str, str | None], name: str) -> str:
+    """Return the loop ``a → b → a`` that following ``name``'s parents runs into, or ""."""
+    chain = [name]
+    while (parent := parents.get(chain[-1])) is not None:
+        if parent in chain:
+            loop = [*chain[chain.index(parent) :], parent]
+            return brief(" → ".join(loop), 120)[1:-1]
+        chain.append(parent)
+    return ""
 
 
 def _object_class(doc: Document, types: TypeHierarchy) -> ObjectClass:
     validate(doc, "object_class")
     data = doc.data
     if data["class"] not in types:
-        raise doc.error(("class",), f"no type {data['class']!r} in the vocabulary")
+        raise doc.error(("class",), f"no type {brief(data['class'])} in the vocabulary")
     files = []
     for i, name in enumerate(data["templates"]):
-        path = (doc.path.parent / name).resolve()
-        if not path.is_file():
-            raise doc.error(("templates", i), f"no such template file: {path}")
-        files.append(path)
+        files.append(_file_in(doc, ("templates", i), name, "no such template file"))
     urdf = None
     if "urdf" in data:
-        urdf = (doc.path.parent / data["urdf"]).resolve()
-        if not urdf.is_file():
-            raise doc.error(("urdf",), f"no such file: {urdf}")
+        urdf = _file_in(doc, ("urdf",), data["urdf"], "no such file")
     return ObjectClass(
         data["class"],
         data["description"],
@@ -187,6 +212,15 @@ def _object_class(doc: Document, types: TypeHierarchy) -> ObjectClass:
         doc.path,
         urdf,
     )
+
+
+def _file_in(doc: Document, where: tuple, name: str, missing: str) -> Path:
+    """Return the file ``name`` relative to ``doc``'s folder; raise unless it is one."""
+    check_path_text(doc.path, doc.line_of(where), field_name(where), name)
+    path = Path(os.path.realpath(doc.path.parent / name))
+    if not path.is_file():
+        raise doc.error(where, f"{missing}: {brief(str(path), 120)}")
+    return path
 
 
 def _model(doc: Document, name: str, model_folders: Sequence[Path]) -> type:
@@ -205,16 +239,16 @@ def _model_parameters(doc: Document, model: type, given: Mapping[str, Any]) -> A
         where = ("process_model", "parameters", key)
         if key not in fields:
             accepted = ", ".join(fields) or "none"
-            raise doc.error(where, f"{model.__name__} takes no parameter {key!r} ({accepted})")
+            raise doc.error(where, f"{model.__name__} takes no parameter {brief(key)} ({accepted})")
         expected = hints[key]
         if expected is float and isinstance(value, int) and not isinstance(value, bool):
             continue
         if not isinstance(value, expected) or (expected is not bool and isinstance(value, bool)):
-            raise doc.error(where, f"expected {expected.__name__}, got {value!r}")
+            raise doc.error(where, f"expected {expected.__name__}, got {brief(value)}")
     try:
         return model.Parameters(**given)
     except (TypeError, ValueError) as exc:
-        raise doc.error(("process_model", "parameters"), str(exc)) from None
+        raise doc.error(("process_model", "parameters"), brief(str(exc), 200)[1:-1]) from None
 
 
 def _literals(
@@ -242,20 +276,22 @@ def _template(
     owner = classes.get(data["object"])
     if owner is None:
         known = ", ".join(sorted(classes)) or "none"
-        raise doc.error(("object",), f"unknown object class {data['object']!r} (known: {known})")
+        raise doc.error(
+            ("object",), f"unknown object class {brief(data['object'])} (known: {known})"
+        )
     parameters = []
     for i, p in enumerate(data["parameters"]):
         if p["type"] not in vocabulary.types:
-            raise doc.error(("parameters", i, "type"), f"unknown type {p['type']!r}")
+            raise doc.error(("parameters", i, "type"), f"unknown type {brief(p['type'])}")
         if any(p["name"] == q.name for q in parameters):
-            raise doc.error(("parameters", i, "name"), f"duplicate parameter {p['name']!r}")
+            raise doc.error(("parameters", i, "name"), f"duplicate parameter {brief(p['name'])}")
         parameters.append(Parameter(p["name"], p["type"]))
     for name, args in data.get("predicates", {}).items():
         if name in vocabulary.predicates and vocabulary.predicates[name].types != tuple(args):
             raise doc.error(("predicates", name), f"redefines {vocabulary.predicates[name]}")
         for i, kind in enumerate(args):
             if kind not in vocabulary.types:
-                raise doc.error(("predicates", name, i), f"unknown type {kind!r}")
+                raise doc.error(("predicates", name, i), f"unknown type {brief(kind)}")
     vocabulary = vocabulary.extended(
         Predicate(n, tuple(a)) for n, a in data.get("predicates", {}).items()
     )
@@ -292,11 +328,11 @@ def _template(
         try:
             check = parse_postcondition(text, names)
         except ValueError as exc:
-            raise doc.error(("postconditions", i), str(exc)) from None
+            raise doc.error(("postconditions", i), brief(str(exc), 200)[1:-1]) from None
         if check.measurement not in model.MEASURES:
             raise doc.error(
                 ("postconditions", i),
-                f"{model.__name__} does not measure {check.measurement!r} "
+                f"{model.__name__} does not measure {brief(check.measurement)} "
                 f"(it measures: {', '.join(model.MEASURES)})",
             )
         postconditions.append(check)
