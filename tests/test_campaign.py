@@ -26,9 +26,14 @@ def test_variations_parse_and_draw_reproducibly():
     v = parse_variation("soil.friction_angle_deg=±3")
     assert (v.spread, v.relative) == (3.0, False)
     assert parse_variation("soil.c2=20%").spread == pytest.approx(0.2)
-    for bad in ("soil.c1", "soil.cohesion=5", "soil.c1=lots", "soil.c1=-5%", "imu.noise_deg=2"):
+    bad = (
+        *("soil.c1", "soil.cohesion=5", "soil.c1=lots", "soil.c1=-5%", "imu.noise_deg=2"),
+        *("soil.c1=0.2", "soil.c1=100%", "soil.c2=nan%", "odometry.drift=inf%"),
+        *("release.impulse_nms=5%", "soil.friction_angle_deg=inf"),
+    )
+    for text in bad:
         with pytest.raises(ValueError):
-            parse_variation(bad)
+            parse_variation(text)
     a, b = draw_values(VARY, 7, 3), draw_values(VARY, 7, 3)
     assert a == b and a != draw_values(VARY, 7, 4)
     assert 0.8 <= a["soil.c1"] <= 1.2
@@ -109,6 +114,20 @@ def test_a_variation_the_truth_would_not_feel_is_refused(capsys, soil, key):
     assert main(["campaign", "--insertion", soil, "--trials", "1", "--vary", key]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and key.split("=")[0] in err and "does not reach" in err
+
+
+@pytest.mark.parametrize(
+    ("args", "field"),
+    [
+        (["--insertion", "clay_particles", "--seed", "-1"], "seed"),
+        (["--insertion", "clay_particles", "--pass-mm", "nan"], "depth_mm"),
+        (["--insertion", "lunar_regolith", "--vary", "soil.friction_angle_deg=±50"], "vary"),
+    ],
+)
+def test_campaign_arguments_that_cannot_run_are_refused(capsys, args, field):
+    assert main(["campaign", "--trials", "1", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f": {field}: " in err
 
 
 def test_the_density_reaches_the_measured_c1_and_the_pass_mark_decides(tmp_path: Path):

@@ -6,12 +6,14 @@ degrees to the soil's friction angle; ``imu.noise_deg=50%`` scales the IMU's noi
 ``release.impulse_nms=0.004`` draws a release kick with that σ (N·m·s) for insertion
 trials; ``odometry.drift=50%`` and ``imu.noise_deg=50%`` scale a network's odometry drift
 and its geophones' IMU noise (a network's soil already differs by seed, ±20 % on C1, C2).
-Each trial draws from its own generator, seeded by the campaign seed and the trial number,
-so a trial gives the same values wherever and whenever it runs.
+The scaled keys take a percentage below 100 (a factor stays positive), the others a plain
+finite number. Each trial draws from its own generator, seeded by the campaign seed and the
+trial number, so a trial gives the same values wherever and whenever it runs.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +28,8 @@ INSERTION_KEYS = (
 )
 NETWORK_KEYS = ("odometry.drift", "imu.noise_deg")
 KNOWN_KEYS = INSERTION_KEYS + NETWORK_KEYS
+#: The keys whose spread is an offset or a σ in the key's unit, not a percentage.
+ABSOLUTE_KEYS = ("soil.friction_angle_deg", "release.impulse_nms")
 
 
 @dataclass(frozen=True)
@@ -50,16 +54,21 @@ def parse_variation(text: str) -> Variation:
     key, spread = key.strip(), spread.strip()
     if not sep or not spread:
         raise ValueError(f"expected KEY=SPREAD, got {text!r}")
-    if key not in KNOWN_KEYS or (key == "imu.noise_deg" and not spread.endswith("%")):
+    if key not in KNOWN_KEYS:
         raise ValueError(f"unknown key {key!r} (known: {', '.join(KNOWN_KEYS)})")
     relative = spread.endswith("%")
-    number = spread.rstrip("%").lstrip("±+")
+    if relative == (key in ABSOLUTE_KEYS):
+        form = "a number in its unit, not a percentage" if relative else "a percentage (20%)"
+        raise ValueError(f"{key} takes {form}, got {spread[:40]!r}")
+    number = spread.removesuffix("%").lstrip("±+")
     try:
         value = float(number)
     except ValueError:
-        raise ValueError(f"spread {spread!r} is not a number") from None
-    if value < 0:
-        raise ValueError("the spread must not be negative")
+        raise ValueError(f"spread {spread[:40]!r} is not a number") from None
+    if not math.isfinite(value) or value < 0:
+        raise ValueError(f"the spread must be a finite number ≥ 0, got {spread[:40]!r}")
+    if relative and value >= 100:
+        raise ValueError(f"{key}: a spread of {value:g} % would draw factors ≤ 0 (below 100 %)")
     return Variation(key, value / 100.0 if relative else value, relative)
 
 

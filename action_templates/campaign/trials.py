@@ -43,13 +43,22 @@ TRUTH_KEYS = {
 
 
 def check_variations(soil_path: str, variations: tuple[Variation, ...]) -> None:
-    """Raise ``ValueError`` naming the first key the soil's plant truth would not feel."""
-    truth = default_truth(load_soil(soil_path))
+    """Raise ``ValueError`` naming the first key the soil's plant truth would not feel, or a
+    friction-angle spread that would draw φ below 0° or φ + δ to 90° or more."""
+    soil = load_soil(soil_path)
+    truth = default_truth(soil)
+    phi, delta = soil.friction_angle_deg, soil.soil_tool_friction_deg
     for variation in variations:
         if variation.key not in TRUTH_KEYS[truth]:
             raise ValueError(
                 f"{variation.key} does not reach the {truth} truth of this soil "
                 f"(it takes: {', '.join(TRUTH_KEYS[truth])})"
+            )
+        low, high = phi - variation.spread, phi + variation.spread
+        if variation.key == "soil.friction_angle_deg" and (low < 0 or high + delta >= 90):
+            raise ValueError(
+                f"{variation.key}=±{variation.spread:g} would draw φ from {low:g}° to "
+                f"{high:g}°, outside [0°, {90 - delta:g}°) (δ = {delta:g}°: φ + δ below 90°)"
             )
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from ..campaign.draws import INSERTION_KEYS, NETWORK_KEYS, parse_variation
@@ -85,6 +86,8 @@ def run_campaign_command(args: argparse.Namespace) -> int:
     """Run the campaign and write its summary."""
     if args.trials < 1 or args.workers < 1:
         raise InputError("(arguments)", None, "trials", "--trials and --workers must be ≥ 1")
+    if args.seed < 0:
+        raise InputError("(arguments)", None, "seed", f"--seed must be ≥ 0, got {args.seed}")
     try:
         variations = tuple(parse_variation(text) for text in args.vary)
     except ValueError as exc:
@@ -112,9 +115,12 @@ def run_campaign_command(args: argparse.Namespace) -> int:
             check_variations(str(soil.path), variations)
         except ValueError as exc:
             raise InputError("--vary", None, "vary", str(exc)) from None
-        if args.pass_mm <= 0 or not all(0 < d <= 90.0 for d in args.depth_mm):
+        if not 0 < args.pass_mm < math.inf or not all(0 < d <= 90.0 for d in args.depth_mm):
             raise InputError(
-                "(arguments)", None, "depth_mm", "--pass-mm must be > 0, --depth-mm in (0, 90]"
+                "(arguments)",
+                None,
+                "depth_mm",
+                "--pass-mm must be finite and > 0, --depth-mm in (0, 90]",
             )
         trials = [
             InsertionTrial(
