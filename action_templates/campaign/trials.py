@@ -12,7 +12,7 @@ from ..execution.stationxml import obspy_available
 from ..experiment.insertion import InsertionSettings, run_insertion
 from ..network.layout import distance, load_layout
 from ..planning.planner import plan_network
-from ..soil.parameters import load_soil
+from ..soil.parameters import MAX_FRICTION_SUM_DEG, load_soil
 from ..soil.truth import Mismatch, controller_law, default_truth, plant_truth
 from ..survey.sensor import GeophoneSensor
 from ..templates.registry import load_registry
@@ -23,6 +23,8 @@ from .draws import Variation, draw_values
 #: feed-forward a third off; half a millimetre does not.
 PASS_MM = 0.5
 TILT_LIMIT_DEG = 7.0
+#: The largest friction angle a soil file may hold (schemas/soil.schema.json), degrees.
+MAX_FRICTION_DEG = 70.0
 
 #: What each plant truth lets a campaign vary: keys that would leave it untouched are
 #: refused. The measured C1, C2 (empirical) scale with the draws of C1 and C2, and C1 with
@@ -44,7 +46,7 @@ TRUTH_KEYS = {
 
 def check_variations(soil_path: str, variations: tuple[Variation, ...]) -> None:
     """Raise ``ValueError`` naming the first key the soil's plant truth would not feel, or a
-    friction-angle spread that would draw φ below 0° or φ + δ to 90° or more."""
+    friction-angle spread that would draw a φ no soil file may hold."""
     soil = load_soil(soil_path)
     truth = default_truth(soil)
     phi, delta = soil.friction_angle_deg, soil.soil_tool_friction_deg
@@ -55,10 +57,12 @@ def check_variations(soil_path: str, variations: tuple[Variation, ...]) -> None:
                 f"(it takes: {', '.join(TRUTH_KEYS[truth])})"
             )
         low, high = phi - variation.spread, phi + variation.spread
-        if variation.key == "soil.friction_angle_deg" and (low < 0 or high + delta >= 90):
+        too_high = high > MAX_FRICTION_DEG or high + delta >= MAX_FRICTION_SUM_DEG
+        if variation.key == "soil.friction_angle_deg" and (low < 0 or too_high):
             raise ValueError(
                 f"{variation.key}=±{variation.spread:g} would draw φ from {low:g}° to "
-                f"{high:g}°, outside [0°, {90 - delta:g}°) (δ = {delta:g}°: φ + δ below 90°)"
+                f"{high:g}°, beyond what a soil file may hold (0° to {MAX_FRICTION_DEG:g}°, "
+                f"φ + δ below {MAX_FRICTION_SUM_DEG:g}°, δ = {delta:g}°)"
             )
 
 
