@@ -150,7 +150,7 @@ class _StrictLoader(yaml.SafeLoader):
         if allowed.get(type(event)) != short:
             raise self.fail(
                 event,
-                f"the tag {brief(_short_tag(tag), 40)} is not allowed here (plain YAML only: "
+                f"the tag {_short_tag(tag)[:40]} is not allowed here (plain YAML only: "
                 "text, numbers, true/false, null, lists and mappings)",
             )
 
@@ -273,19 +273,21 @@ def read_input(path: str | Path, what: str = "(file)") -> str:
         raise InputError(path, None, what, "no such file") from None
     except OSError as exc:
         raise InputError(path, None, what, f"cannot read: {exc.strerror}") from None
+    info = os.fstat(fd)
+    if not stat.S_ISREG(info.st_mode):
+        os.close(fd)
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
+        raise InputError(path, None, what, f"{kind}: an input must be a regular file")
+    if info.st_size > limit:
+        os.close(fd)
+        raise InputError(
+            path,
+            None,
+            what,
+            f"{info.st_size} bytes, more than the limit {limit} "
+            f"(raise it with {ENVIRONMENT_VARIABLE}=file_bytes=N)",
+        )
     with os.fdopen(fd, "rb") as stream:
-        info = os.fstat(stream.fileno())
-        if not stat.S_ISREG(info.st_mode):
-            kind = "a folder" if stat.S_ISDIR(info.st_mode) else "not a regular file"
-            raise InputError(path, None, what, f"{kind}: an input must be a regular file")
-        if info.st_size > limit:
-            raise InputError(
-                path,
-                None,
-                what,
-                f"{info.st_size} bytes, more than the limit {limit} "
-                f"(raise it with {ENVIRONMENT_VARIABLE}=file_bytes=N)",
-            )
         raw = stream.read(limit + 1)
     if len(raw) > limit:
         raise InputError(path, None, what, f"more than the limit of {limit} bytes")

@@ -1,0 +1,79 @@
+"""Mutated shipped files through the loaders and the CLI: exit 0, 2 or 3, never a traceback.
+
+Every mutation kind of ``tests/fuzzing.py`` runs on layouts (``plan``), templates
+(``templates validate``) and soils (``soil predict``) in this process, a few seeds each;
+``benchmarks/fuzz.py`` is the long run (docs/reliability.md).
+"""
+
+from __future__ import annotations
+
+import random
+import signal
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fuzzing import FAMILIES, Workspace, answer, command, kinds_for, mutate
+
+from action_templates.errors import InputError
+from action_templates.network.layout import load_layout
+from action_templates.soil.parameters import load_soil
+from action_templates.templates.registry import validate_files
+
+#: Mutations per kind and family in the suite's run.
+SEEDS = 2
+#: The longest one input may take, s (the hostile ones must be refused quickly).
+TIMEOUT_S = 10.0
+LOADERS = {
+    "layout": load_layout,
+    "template": lambda path: validate_files([path]),
+    "soil": load_soil,
+}
+CASES = [(family, kind) for family in FAMILIES for kind in kinds_for(family)]
+
+
+@pytest.fixture(scope="module")
+def workspace(tmp_path_factory: pytest.TempPathFactory) -> Workspace:
+    """Return a folder with the templates' copy and the soils' profiles beside it."""
+    return Workspace(tmp_path_factory.mktemp("fuzz"))
+
+
+class _TimedOut(Exception):
+    pass
+
+
+def _deadline(signum: int, frame: object) -> None:
+    raise _TimedOut
+
+
+def _mutations(workspace: Workspace, family: str, kind: str) -> Iterator[tuple[Path, Path]]:
+    """Yield (the mutated file, its shipped source), each written in turn."""
+    rng = random.Random(f"{family}-{kind}")
+    for _ in range(SEEDS):
+        source = rng.choice(FAMILIES[family])
+        path = workspace.write(family, source, mutate(source, kind, rng, family))
+        try:
+            yield path, source
+        finally:
+            workspace.restore(family, source)
+
+
+@pytest.mark.parametrize(("family", "kind"), CASES)
+def test_mutated_files_are_answered_cleanly(workspace: Workspace, family: str, kind: str):
+    previous = signal.signal(signal.SIGALRM, _deadline)
+    try:
+        for path, source in _mutations(workspace, family, kind):
+            signal.setitimer(signal.ITIMER_REAL, TIMEOUT_S)
+            try:
+                try:
+                    LOADERS[family](path)
+                except InputError as exc:
+                    assert "\n" not in str(exc) and len(str(exc)) < 1000, str(exc)[:300]
+                result = answer(command(family, path), path)
+            except _TimedOut:
+                pytest.fail(f"{kind} of {source.name} took over {TIMEOUT_S} s")
+            finally:
+                signal.setitimer(signal.ITIMER_REAL, 0)
+            assert result.clean, f"{kind} of {source.name}: exit {result.status}\n{result.stderr}"
+    finally:
+        signal.signal(signal.SIGALRM, previous)
