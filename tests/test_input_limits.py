@@ -391,3 +391,15 @@ def test_vocabulary_and_object_class_field_limits(tmp_path):
     cls = yaml.safe_load((TEMPLATES_DIR / "rover" / "rover.yaml").read_text())
     path = _write(tmp_path, {**copy.deepcopy(cls), "urdf": "u" * 4097}, "rover.yaml")
     assert "is too long" in _error(validate_files, [path]).message
+
+
+@pytest.mark.parametrize("points", ["1", "100001"])
+def test_soil_predict_points_are_bounded(capsys, points):
+    assert main(["soil", "predict", "martian_simulant", "--points", points]) == 2
+    assert "from 2 to 100000 depths" in capsys.readouterr().err
+
+
+def test_a_bad_limits_setting_exits_2(monkeypatch, capsys):
+    monkeypatch.setenv(ENVIRONMENT_VARIABLE, "cells=lots")
+    assert main(["plan", str(WORLDS_DIR / "apollo14_ase.yaml")]) == 2
+    assert capsys.readouterr().err.startswith(f"{ENVIRONMENT_VARIABLE}: cells: 'lots'")

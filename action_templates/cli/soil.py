@@ -23,6 +23,7 @@ from ..soil.models import MODEL_BUILDERS, build_model
 from ..soil.parameters import SOILS_DIR, Soil, resolve_soil, shipped_soil_names
 
 MODEL_CHOICES = ("preferred", *MODEL_BUILDERS)
+MAX_POINTS = 100_000  # depths ``predict`` evaluates at most
 STYLES = {"feme": "-", "penetration": ":", "dem": "-.", "empirical": "--"}
 
 
@@ -178,8 +179,8 @@ def run_predict(args: argparse.Namespace) -> int:
     """Print (and write) the force against depth for every soil and model."""
     if not 0.0 < args.depth_max <= 1.0:
         raise InputError("--depth-max", None, "depth_max", "must lie in (0, 1] m")
-    if args.points < 2:
-        raise InputError("--points", None, "points", "need at least 2 depths")
+    if not 2 <= args.points <= MAX_POINTS:
+        raise InputError("--points", None, "points", f"from 2 to {MAX_POINTS} depths")
     depth = np.linspace(0.0, args.depth_max, args.points)
     pairs = [(soil, name) for soil in _soils(args.soils) for name in args.model or ["preferred"]]
     curves: list[tuple[Soil, str, np.ndarray]] = []
