@@ -285,3 +285,34 @@ def test_deploy_one_checks_its_recording_and_keeps_it_when_interrupted(
 
     assert len(read_series(recording)["/insertion/depth/measured"][0]) > 100
     assert sorted(p.name for p in tmp_path.iterdir()) == ["one.rrd"]
+
+
+def test_a_recording_that_cannot_be_written_keeps_its_last_checkpoint(tmp_path: Path):
+    """A full disk stops rerun's file writer (its flush raises): one InputError naming the
+    recording, no more recording, and the file as merged at the last checkpoint stays whole;
+    without a failure every checkpoint leaves a file that reads back."""
+    import numpy as np
+
+    from action_templates.execution.events import RunDone
+    from action_templates.recording.rerun_recorder import RerunRecorder, read_series
+
+    path = tmp_path / "run.rrd"
+    recorder = RerunRecorder(path, "test")
+    columns = {"time_s": np.linspace(0, 1, 50), "measured_depth_m": np.linspace(0, 0.09, 50)}
+    recorder.log_trace("first", columns)
+    recorder.checkpoint()
+    assert len(read_series(path)["/insertion/depth/first/measured_depth_m"][0]) == 50
+    recorder.log_trace("second", columns)
+
+    def full(**_) -> None:
+        raise RuntimeError("File-writer thread shut down prematurely")
+
+    recorder.stream.flush = full
+    with pytest.raises(InputError, match=f"{path}: output: cannot be written"):
+        recorder(RunDone(1.0, True))
+    recorder(RunDone(2.0, True))  # ignored now
+    recorder.close()
+    series = read_series(path)
+    assert "/insertion/depth/first/measured_depth_m" in series
+    assert "/insertion/depth/second/measured_depth_m" not in series
+    _verify(path)

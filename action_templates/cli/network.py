@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from contextlib import ExitStack
+from contextlib import ExitStack, suppress
 from pathlib import Path
 
 from ..errors import InputError
@@ -203,20 +203,20 @@ def _deploy(
                 plan, registry, args.seed, observers, out, lambda r: write_report(r, out)
             )
             survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
-        except BaseException as exc:  # a bug or a signal: write what the run reached, then stop
-            run = run or getattr(exc, "partial_run", None)
             if recorder is not None:
                 recorder.close()
+        except BaseException as exc:  # a bug, a signal, a full disk: write what the run reached
+            run = run or getattr(exc, "partial_run", None)
             if run is not None:
                 _interrupted_in_survey(run, exc)
                 _write_outputs(run, out, args.stationxml, sensor, None)
                 if isinstance(exc, Interrupted):
                     where = run.error.removeprefix(f"interrupted by {exc.signal_name}")
                     exc.detail = f"{where.strip()}; the run so far is in {out}"
-            raise
-        finally:
             if recorder is not None:
-                recorder.close()
+                with suppress(InputError):  # it keeps its last station's checkpoint
+                    recorder.close()
+            raise
         written = _write_outputs(run, out, args.stationxml, sensor, survey)
         if survey is not None and args.waveforms:
             written += write_miniseed(survey, run, sensor, args.waveforms)

@@ -29,6 +29,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
+from ..errors import InputError
 from ..execution.events import (
     Event,
     PlanReady,
@@ -71,6 +72,7 @@ class RerunRecorder:
         self._part = self._new_part()
         self._parts: list[Path] = []  # closed segments not yet merged into the recording
         self._merged = False  # whether the file at ``path`` is this recorder's
+        self.failed = False  # whether writing the file failed (a full disk)
         self.stream.save(str(self._part))
         self.stream_id = self.stream.get_recording_id()
         self.plan = None
@@ -83,7 +85,9 @@ class RerunRecorder:
         self.close()
 
     def __call__(self, event: Event) -> None:
-        """Observe one event."""
+        """Observe one event (none once the file could not be written)."""
+        if self.failed:
+            return
         self.stream.set_time(TIMELINE, duration=event.time_s)
         if isinstance(event, PlanReady):
             self._plan_ready(event)
@@ -99,7 +103,7 @@ class RerunRecorder:
         elif isinstance(event, RunDone):
             text = f"done: ok = {event.ok}" + (f" ({event.error})" if event.error else "")
             self.stream.log("log", rr.TextLog(text, level="INFO" if event.ok else "WARN"))
-            self.stream.flush()
+            self._flush()
 
     def _plan_ready(self, event: PlanReady) -> None:
         self.stream.log(
@@ -274,9 +278,18 @@ class RerunRecorder:
         os.close(fd)
         return Path(name)
 
+    def _flush(self) -> None:
+        """Flush the stream; a file that cannot be written (a full disk) is an
+        :class:`InputError` naming the recording, and the recorder then stops recording."""
+        try:
+            self.stream.flush()
+        except RuntimeError as exc:  # rerun's file writer stopped: it logged why
+            self.failed = True
+            raise InputError(self.path, None, "output", f"cannot be written: {exc}") from None
+
     def checkpoint(self) -> None:
         """Close the segment so far and merge it into the recording; go on in a new one."""
-        self.stream.flush()
+        self._flush()
         self._parts.append(self._part)
         self._part = self._new_part()
         self.stream.save(str(self._part))
@@ -291,7 +304,11 @@ class RerunRecorder:
             merged.save(str(temporary), default_blueprint=blueprint())
             for source in sources:
                 merged.send_chunks(RrdReader(str(source)).stream())
-            merged.flush()
+            try:
+                merged.flush()
+            except RuntimeError as exc:  # not renamed onto the recording, which stays whole
+                self.failed = True
+                raise InputError(self.path, None, "output", f"cannot be written: {exc}") from None
             merged.disconnect()
         self._merged = True
         for part in self._parts:
@@ -299,9 +316,10 @@ class RerunRecorder:
         self._parts.clear()
 
     def close(self) -> None:
-        """Close the last segment and merge it into the recording (idempotent)."""
-        if self.stream is not None:
-            self.stream.flush()
+        """Close the last segment and merge it into the recording (idempotent; after a
+        failure to write, the recording stays as at its last checkpoint)."""
+        if self.stream is not None and not self.failed:
+            self._flush()
             self.stream.disconnect()
             self.stream = None
             self._parts.append(self._part)
