@@ -68,6 +68,13 @@ def test_a_folder_that_is_not_empty_is_refused_unless_forced(tmp_path: Path, cap
     with OutputFolder(out, force=True):
         pass  # released
     assert sorted(p.name for p in out.iterdir()) == ["earlier.txt"]
+    killed = tmp_path / "killed"
+    killed.mkdir()
+    (killed / outputs.LOCK_NAME).touch()  # what a run killed outright leaves
+    with OutputFolder(killed):
+        pass
+    assert main(["identify", "clay_particles", "--out", str(out)]) == 2
+    assert f"{out}: --out: is a folder, not a file" in _one_line(capsys)
 
 
 @pytest.mark.parametrize("name", ["../..", "/tmp/elsewhere", "a/b", ".."])

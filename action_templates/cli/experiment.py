@@ -9,7 +9,7 @@ from ..control import CONTROLLER_NAMES as CONTROLLERS
 from ..control import FEED_FORWARD_CONTROLLERS as FEED_FORWARD
 from ..errors import InputError
 from ..execution.interrupts import Interrupted, interruptible
-from ..execution.outputs import OutputFolder, check_output_file, staged
+from ..execution.outputs import OutputFolder, check_output_file, staged, write_text
 from ..experiment import DEFAULT_VELOCITIES_M_S
 from ..experiment.identify import identify
 from ..experiment.suite import (
@@ -271,6 +271,8 @@ def run_identify(args: argparse.Namespace) -> int:
     if min(args.velocities) <= 0 or args.noise < 0:
         raise InputError("(arguments)", None, "velocities", "speeds must be > 0, noise ≥ 0")
     soil = resolve_soil(args.soil)
+    if args.out:
+        check_output_file(args.out, "--out")
     settings = SuiteSettings(truth=args.truth, mismatch=args.mismatch, seed=args.seed)
     truth = soil_truth(soil, settings)
     bar = ProgressBar(f"identify {soil.name}")
@@ -296,7 +298,6 @@ def run_identify(args: argparse.Namespace) -> int:
     block = fit.yaml_block()
     print(block, end="")
     if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(block, encoding="utf-8")
+        write_text(args.out, block)
         print(f"wrote {args.out}")
     return 0

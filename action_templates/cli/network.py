@@ -171,6 +171,7 @@ def run_deploy_network(args: argparse.Namespace) -> int:
             folders.enter_context(OutputFolder(args.waveforms, args.force, "--waveforms"))
         if args.stationxml:
             check_output_file(args.stationxml, "--stationxml")
+        folders.enter_context(interruptible())  # the lock goes even if planning is stopped
         plan = plan_network(layout, registry)
         if args.stationxml:
             check_stationxml(plan, sensor)
@@ -197,29 +198,28 @@ def _deploy(
     if recorder is not None:
         observers.append(recorder)
     run = None
-    with interruptible():
-        try:
-            run = deploy_network(
-                plan, registry, args.seed, observers, out, lambda r: write_report(r, out)
-            )
-            survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
-            if recorder is not None:
+    try:
+        run = deploy_network(
+            plan, registry, args.seed, observers, out, lambda r: write_report(r, out)
+        )
+        survey = survey_network(run, sensor, plan.layout.seed) if surveying else None
+        if recorder is not None:
+            recorder.close()
+    except BaseException as exc:  # a bug, a signal, a full disk: write what the run reached
+        run = run or getattr(exc, "partial_run", None)
+        if run is not None:
+            _interrupted_in_survey(run, exc)
+            _write_outputs(run, out, args.stationxml, sensor, None)
+            if isinstance(exc, Interrupted):
+                where = run.error.removeprefix(f"interrupted by {exc.signal_name}")
+                exc.detail = f"{where.strip()}; the run so far is in {out}"
+        if recorder is not None:
+            with suppress(InputError):  # it keeps its last station's checkpoint
                 recorder.close()
-        except BaseException as exc:  # a bug, a signal, a full disk: write what the run reached
-            run = run or getattr(exc, "partial_run", None)
-            if run is not None:
-                _interrupted_in_survey(run, exc)
-                _write_outputs(run, out, args.stationxml, sensor, None)
-                if isinstance(exc, Interrupted):
-                    where = run.error.removeprefix(f"interrupted by {exc.signal_name}")
-                    exc.detail = f"{where.strip()}; the run so far is in {out}"
-            if recorder is not None:
-                with suppress(InputError):  # it keeps its last station's checkpoint
-                    recorder.close()
-            raise
-        written = _write_outputs(run, out, args.stationxml, sensor, survey)
-        if survey is not None and args.waveforms:
-            written += write_miniseed(survey, run, sensor, args.waveforms)
+        raise
+    written = _write_outputs(run, out, args.stationxml, sensor, survey)
+    if survey is not None and args.waveforms:
+        written += write_miniseed(survey, run, sensor, args.waveforms)
     if survey is not None and survey.poorly_coupled:
         print("poorly coupled by the survey's amplitudes: " + ", ".join(survey.poorly_coupled))
     for station in run.stations.values():

@@ -3,7 +3,8 @@
 An output folder is checked before any work: a path that exists and is not a folder, a
 folder that cannot be created or written, one with too little free space, and one that is
 not empty (unless forced) are refused as input errors naming the path. While a run writes
-into it, the folder is locked, so a second run into the same folder is refused too. Every
+into it, the folder is locked, so a second run into the same folder is refused too (a lock
+left by a killed run holds nothing and does not count). Every
 file is written under a fresh temporary name beside its final one and then renamed onto it
 (``os.replace``): a run killed while writing leaves the old file or the new one, never a
 truncated one, and a symbolic link planted at the final name is replaced, not followed.
@@ -49,7 +50,8 @@ class OutputFolder:
         self.option = option
         if self.path.exists() and not self.path.is_dir():
             raise _cannot(self.path, option, "exists and is not a folder")
-        if self.path.is_dir() and not force and any(self.path.iterdir()):
+        left = self.path.is_dir() and any(p.name != LOCK_NAME for p in self.path.iterdir())
+        if left and not force:
             raise _cannot(
                 self.path, option, "is not empty: choose another folder, or --force to overwrite"
             )

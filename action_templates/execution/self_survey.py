@@ -26,6 +26,7 @@ from ..survey.run import (
 )
 from ..survey.sensor import GeophoneSensor
 from .network import NetworkRun
+from .outputs import replacing
 
 
 def survey_network(run: NetworkRun, sensor: GeophoneSensor, seed: int) -> SurveyResult | None:
@@ -88,6 +89,7 @@ def write_miniseed(
             for name, counts in records.items()
         ]
         path = folder / f"shot_{k:02d}.mseed"
-        Stream(traces).write(str(path), format="MSEED", encoding="STEIM2")
+        with replacing(path) as temporary:
+            Stream(traces).write(str(temporary), format="MSEED", encoding="STEIM2")
         paths.append(path)
     return paths
