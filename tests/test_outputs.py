@@ -214,7 +214,7 @@ def test_a_killed_run_leaves_what_it_measured(tmp_path: Path):
     process.kill()
     process.communicate(timeout=60)
     report = json.loads((out / "report.json").read_text())
-    assert report["state"] == "running" and report["stations"][0]["ok"]
+    assert report["state"] == "running" and report["stations"][0]["ok"] and not report["ok"]
     assert report["stations"][0]["as_built_xyz"] is not None
     _verify(out / "recording.rrd")
     from action_templates.recording.rerun_recorder import read_series

@@ -181,7 +181,7 @@ def report_dict(run: NetworkRun, survey: SurveyResult | None = None) -> dict[str
             "step": run.step[0] if run.step else None,
             "action": run.step[1] if run.step else None,
         },
-        "ok": run.ok,
+        "ok": run.ok and run.state == "complete",  # not before the run has ended
         "error": run.error,
         "stations": stations,
         "route_m": round(sum(leg.length_m for leg in run.plan.legs), 2),
