@@ -14,7 +14,13 @@ import yaml
 from action_templates.cli import main
 from action_templates.errors import InputError
 from action_templates.limits import ENVIRONMENT_VARIABLE, Limits, limits
-from action_templates.model.logic import LogicError, parse_literal
+from action_templates.model.logic import (
+    LogicError,
+    Predicate,
+    TypeHierarchy,
+    Vocabulary,
+    parse_literal,
+)
 from action_templates.network.layout import load_layout
 from action_templates.paths import SOILS_DIR, WORLDS_DIR
 from action_templates.soil.dem import read_dem_trace
@@ -403,3 +409,13 @@ def test_a_bad_limits_setting_exits_2(monkeypatch, capsys):
     monkeypatch.setenv(ENVIRONMENT_VARIABLE, "cells=lots")
     assert main(["plan", str(WORLDS_DIR / "apollo14_ase.yaml")]) == 2
     assert capsys.readouterr().err.startswith(f"{ENVIRONMENT_VARIABLE}: cells: 'lots'")
+
+
+def test_an_unknown_predicate_lists_the_known_ones_briefly():
+    names = [f"p{i:03d}_{'x' * 60}" for i in range(500)]
+    vocabulary = Vocabulary(
+        TypeHierarchy({"object": None}), {n: Predicate(n, ("object",)) for n in names}
+    )
+    with pytest.raises(LogicError) as info:
+        vocabulary.check_literal(parse_literal("q" * 500 + "(a)"), {"a": "object"})
+    assert "(500 characters)" in str(info.value) and len(str(info.value)) < 500

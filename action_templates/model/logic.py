@@ -74,17 +74,23 @@ class Literal:
         return text if self.positive else f"not {text}"
 
 
+def _short(text: str, width: int = 60) -> str:
+    """Return ``text`` cut to ``width`` characters (an error quotes a value briefly)."""
+    return text if len(text) <= width else f"{text[:width]}… ({len(text)} characters)"
+
+
 def parse_literal(text: str) -> Literal:
     """Parse ``pred(a, b)`` or ``not pred(a)``; raise :class:`LogicError` if malformed."""
     match = _ATOM.fullmatch(text.strip()) if isinstance(text, str) else None
     if match is None:
-        shown = repr(text) if len(repr(text)) <= 60 else f"{repr(text)[:60]}…"
-        raise LogicError(f"expected 'predicate(arg, ...)' or 'not predicate(...)', got {shown}")
+        raise LogicError(
+            f"expected 'predicate(arg, ...)' or 'not predicate(...)', got {_short(repr(text))}"
+        )
     negated, name, inside = match.groups()
     args = tuple(a.strip() for a in inside.split(",")) if inside.strip() else ()
     for arg in args:
         if not _NAME.match(arg):
-            raise LogicError(f"argument {arg[:40]!r} of {name} is not a name")
+            raise LogicError(f"argument {_short(repr(arg))} of {_short(name)} is not a name")
     return Literal(name, args, positive=negated is None)
 
 
@@ -107,19 +113,25 @@ class Vocabulary:
         """Raise :class:`LogicError` unless ``literal`` is well-typed over the variables."""
         predicate = self.predicates.get(literal.predicate)
         if predicate is None:
-            known = ", ".join(sorted(self.predicates))
-            raise LogicError(f"unknown predicate {literal.predicate!r} (known: {known})")
+            known = _short(", ".join(sorted(self.predicates)), 300)
+            raise LogicError(
+                f"unknown predicate {_short(repr(literal.predicate))} (known: {known})"
+            )
         if len(literal.args) != len(predicate.types):
             raise LogicError(
-                f"{literal.predicate} takes {len(predicate.types)} arguments "
-                f"({predicate}), got {len(literal.args)}"
+                f"{_short(literal.predicate)} takes {len(predicate.types)} arguments "
+                f"({_short(str(predicate))}), got {len(literal.args)}"
             )
         for arg, expected in zip(literal.args, predicate.types, strict=True):
             if arg not in variable_types:
-                raise LogicError(f"{arg!r} in {literal} is not a parameter of the template")
+                raise LogicError(
+                    f"{_short(repr(arg))} in {_short(str(literal))} is not a parameter of the "
+                    "template"
+                )
             if not self.types.is_a(variable_types[arg], expected):
                 raise LogicError(
-                    f"{arg!r} is a {variable_types[arg]}, {literal.predicate} wants a {expected}"
+                    f"{_short(repr(arg))} is a {variable_types[arg]}, "
+                    f"{_short(literal.predicate)} wants a {expected}"
                 )
 
     def extended(self, predicates: Iterable[Predicate]) -> Vocabulary:
