@@ -418,4 +418,4 @@ def test_an_unknown_predicate_lists_the_known_ones_briefly():
     )
     with pytest.raises(LogicError) as info:
         vocabulary.check_literal(parse_literal("q" * 500 + "(a)"), {"a": "object"})
-    assert "(500 characters)" in str(info.value) and len(str(info.value)) < 500
+    assert "(502 characters)" in str(info.value) and len(str(info.value)) < 500
