@@ -46,6 +46,12 @@ def test_an_out_that_is_a_file_or_cannot_be_made_is_an_input_error(tmp_path: Pat
     assert taken.read_text() == "mine"
     assert main(["deploy-network", str(APOLLO), "--out", "/proc/self/no/such"]) == 2
     assert "/proc/self/no/such: --out: cannot be written" in _one_line(capsys)
+    too_long = tmp_path / ("a" * 300)
+    assert main(["deploy-network", str(APOLLO), "--out", str(too_long)]) == 2
+    assert "--out: cannot be written: File name too long" in _one_line(capsys)
+    record = ["--record", str(too_long / "x.rrd")]
+    assert main(["deploy-one", "--soil", "martian_simulant", *record]) == 2
+    assert "--record: cannot be written: File name too long" in _one_line(capsys)
 
 
 def test_a_full_disk_is_refused_before_the_run(tmp_path: Path, capsys, monkeypatch):

@@ -48,14 +48,16 @@ class OutputFolder:
     def __init__(self, path: Path, force: bool = False, option: str = "--out") -> None:
         self.path = Path(path)
         self.option = option
-        if self.path.exists() and not self.path.is_dir():
-            raise _cannot(self.path, option, "exists and is not a folder")
-        left = self.path.is_dir() and any(p.name != LOCK_NAME for p in self.path.iterdir())
-        if left and not force:
-            raise _cannot(
-                self.path, option, "is not empty: choose another folder, or --force to overwrite"
-            )
         try:
+            if self.path.exists() and not self.path.is_dir():
+                raise _cannot(self.path, option, "exists and is not a folder")
+            left = self.path.is_dir() and any(p.name != LOCK_NAME for p in self.path.iterdir())
+            if left and not force:
+                raise _cannot(
+                    self.path,
+                    option,
+                    "is not empty: choose another folder, or --force to overwrite",
+                )
             self.path.mkdir(parents=True, exist_ok=True)
             check_writable(self.path, option)
             self._lock = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW)
@@ -97,9 +99,9 @@ def check_writable(folder: Path, option: str) -> None:
 
 def check_output_file(path: Path, option: str) -> None:
     """Raise :class:`InputError` unless ``path`` can be written as a file (its folder made)."""
-    if path.is_dir():
-        raise _cannot(path, option, "is a folder, not a file")
     try:
+        if path.is_dir():
+            raise _cannot(path, option, "is a folder, not a file")
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise _cannot(path, option, f"cannot be written: {exc.strerror}") from None
