@@ -29,6 +29,7 @@ class Limits:
     craters: int = 1_000
     receivers: int = 2_000
     shots: int = 2_000  # a self-survey's shots
+    sim_seconds: int = 600  # simulated time one process-model parameter asks for, s
 
     def check(self, name: str, estimate: float, file: str, line: int | None, field: str) -> None:
         """Raise :class:`InputError` if ``estimate`` exceeds limit ``name``."""

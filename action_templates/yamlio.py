@@ -127,8 +127,6 @@ class _StrictLoader(yaml.SafeLoader):
         self.open_anchors.discard(anchor)
         self.depth -= 1
         self._weigh(node, event)
-        if isinstance(node, yaml.ScalarNode):
-            self._check_scalar(node, event)
         return node
 
     def _check_tag(self, event: yaml.Event) -> None:
@@ -170,39 +168,44 @@ class _StrictLoader(yaml.SafeLoader):
             )
         self.weights[id(node)] = weight
 
-    def _check_scalar(self, node: yaml.ScalarNode, event: yaml.Event) -> None:
+    def scalar_problem(self, node: yaml.ScalarNode) -> str | None:
+        """Return what is wrong with a scalar's value, or None."""
         tag = node.tag.removeprefix(_TAG_PREFIX)
         value = node.value
         if tag == "int":
             if len(value) > 40 or abs(self.construct_yaml_int(node)) >= MAX_INT:
-                raise self.fail(event, f"the integer {brief(value, 30)} is out of range")
+                return f"the integer {brief(value, 30)} is out of range"
         elif tag == "float":
             if not math.isfinite(self.construct_yaml_float(node)):
-                raise self.fail(event, f"{brief(value, 30)} is not a finite number")
+                return f"{brief(value, 30)} is not a finite number"
         elif tag == "str":
             if len(value) > self.limits.string_chars:
-                raise self.fail(
-                    event,
-                    f"a string of {len(value)} characters (at most {self.limits.string_chars})",
-                )
+                return f"a string of {len(value)} characters (at most {self.limits.string_chars})"
             bad = _CONTROL.search(value)
             if bad is not None:
-                raise self.fail(
-                    event, f"{brief(value, 40)} holds the control character {bad.group()!r}"
-                )
+                return f"{brief(value, 40)} holds the control character {bad.group()!r}"
+        return None
 
 
 def _record_lines(
     loader: _StrictLoader, node: yaml.Node, path: FieldPath, lines: dict[FieldPath, int]
 ) -> Iterator[InputError]:
-    """Record the line of every key below ``node``; yield an error for each duplicate key
-    and each key that is not a short line of text."""
+    """Record the line of every key below ``node``; yield an error for each scalar the
+    loader refuses, each duplicate key and each key that is not a short line of text."""
     lines.setdefault(path, node.start_mark.line + 1)
-    if isinstance(node, yaml.MappingNode):
+    if isinstance(node, yaml.ScalarNode):
+        problem = loader.scalar_problem(node)
+        if problem is not None:
+            yield InputError(loader.name, node.start_mark.line + 1, field_name(path), problem)
+    elif isinstance(node, yaml.MappingNode):
         seen: set[str] = set()
         for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
             line = key_node.start_mark.line + 1
+            problem = loader.scalar_problem(key_node) if key_node.id == "scalar" else None
+            if problem is not None:
+                yield InputError(loader.name, line, field_name(path), f"a key: {problem}")
+                return
+            key = loader.construct_object(key_node, deep=True)
             if not isinstance(key, str):
                 yield InputError(
                     loader.name,

@@ -58,7 +58,7 @@ def test_the_examples_validate():
         ("settle_pause", "{duration: 2.0}", "process_model.parameters.duration", "no parameter"),
         ("hover_over_site", "{tool: wrist}", "process_model.parameters", "tool must be one of"),
         ("hover_over_site", "{speed_m_s: 0.0}", "process_model.parameters", "speed_m_s must lie"),
-        ("hover_over_site", "{dz_m: .inf}", "process_model.parameters", "must be finite"),
+        ("hover_over_site", "{dz_m: .inf}", "process_model.parameters.dz_m", "not a finite number"),
         ("image_site", "{width_px: 4}", "process_model.parameters", "width_px must lie"),
         ("image_site", "{width_px: 160.0}", "process_model.parameters.width_px", "expected int"),
         ("image_site", "{fov_deg: 180.0}", "process_model.parameters", "fov_deg must lie"),

@@ -419,3 +419,20 @@ def test_an_unknown_predicate_lists_the_known_ones_briefly():
     with pytest.raises(LogicError) as info:
         vocabulary.check_literal(parse_literal("q" * 500 + "(a)"), {"a": "object"})
     assert "(502 characters)" in str(info.value) and len(str(info.value)) < 500
+
+
+@pytest.mark.parametrize(
+    ("parameters", "message"),
+    [
+        ({"hold_s": 1e6}, "asks for 1e+06 sim seconds, more than the limit 600"),
+        ({"velocity_mm_s": 1e-6}, "asks for 1e+08 sim seconds"),
+    ],
+)
+def test_process_model_time_is_bounded(tmp_path, monkeypatch, parameters, message):
+    data = _template()
+    data["process_model"]["parameters"].update(parameters)
+    path = _write(tmp_path, data, "insert.yaml")
+    error = _error(validate_files, [path])
+    assert message in error.message and error.field.startswith("process_model.parameters.")
+    monkeypatch.setenv(ENVIRONMENT_VARIABLE, "sim_seconds=1e9")
+    validate_files([path])

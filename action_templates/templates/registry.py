@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..limits import limits
 from ..model.actions import Parameter, TemplateHeader
 from ..model.logic import (
     LogicError,
@@ -245,10 +246,29 @@ def _model_parameters(doc: Document, model: type, given: Mapping[str, Any]) -> A
             continue
         if not isinstance(value, expected) or (expected is not bool and isinstance(value, bool)):
             raise doc.error(where, f"expected {expected.__name__}, got {brief(value)}")
+    for key, value in given.items():
+        seconds = _simulated_seconds(key, value)
+        if seconds is not None:
+            where = ("process_model", "parameters", key)
+            line, name = doc.line_of(where), field_name(where)
+            limits().check("sim_seconds", seconds, str(doc.path), line, name)
     try:
         return model.Parameters(**given)
     except (TypeError, ValueError) as exc:
         raise doc.error(("process_model", "parameters"), brief(str(exc), 200)[1:-1]) from None
+
+
+def _simulated_seconds(name: str, value: Any) -> float | None:
+    """Return the simulated time (s) a process model's parameter asks for: a duration
+    (``*_s``) itself, a speed (``*_m_s``, ``*_mm_s``) the time to cover 0.1 m (about the
+    spike's length); None for other parameters and values that are not positive numbers."""
+    if isinstance(value, bool) or not isinstance(value, int | float) or value <= 0:
+        return None
+    if name.endswith("_mm_s"):
+        return 100.0 / value
+    if name.endswith("_m_s"):
+        return 0.1 / value
+    return float(value) if name.endswith("_s") else None
 
 
 def _literals(
