@@ -108,11 +108,12 @@ class _StrictLoader(yaml.SafeLoader):
         return InputError(self.name, event.start_mark.line + 1, "yaml", message)
 
     def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
-        """Compose one node, checking its tag, depth, size and (for a scalar) its value."""
+        """Compose one node, checking its tag, its depth, that an alias is not inside its
+        own anchor, and how many values it expands to."""
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent):
             if event.anchor in self.open_anchors:
-                raise self.fail(event, f"the alias *{brief(event.anchor)} refers to itself")
+                raise self.fail(event, f"the alias *{event.anchor[:40]} refers to itself")
             return super().compose_node(parent, index)
         self._check_tag(event)
         self.depth += 1
