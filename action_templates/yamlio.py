@@ -355,10 +355,22 @@ def _describe(error: jsonschema.ValidationError, doc: Document) -> InputError:
     return doc.error(path, brief(message, 200)[1:-1] if len(message) > 200 else message)
 
 
+def _is_integer(checker: jsonschema.TypeChecker, instance: Any) -> bool:
+    return isinstance(instance, int) and not isinstance(instance, bool)
+
+
+#: JSON Schema 2020-12 with "integer" meaning a written integer: JSON Schema counts 1e9 and
+#: 2.0 as integers, which code that counts with them (``range``, ``len``) would not.
+_Validator = jsonschema.validators.extend(
+    jsonschema.Draft202012Validator,
+    type_checker=jsonschema.Draft202012Validator.TYPE_CHECKER.redefine("integer", _is_integer),
+)
+
+
 def validate(doc: Document, schema_name: str) -> None:
     """Check ``doc`` against a shipped schema; raise the first violation, in file order."""
     schema = load_schema(schema_name)
-    validator = jsonschema.Draft202012Validator(schema)
+    validator = _Validator(schema)
     errors = list(validator.iter_errors(doc.data))
     if errors:
         first = min(errors, key=lambda e: (doc.line_of(tuple(e.absolute_path)), -len(e.path)))

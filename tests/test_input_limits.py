@@ -436,3 +436,9 @@ def test_process_model_time_is_bounded(tmp_path, monkeypatch, parameters, messag
     assert message in error.message and error.field.startswith("process_model.parameters.")
     monkeypatch.setenv(ENVIRONMENT_VARIABLE, "sim_seconds=1e9")
     validate_files([path])
+
+
+@pytest.mark.parametrize("count", [1e9, 3.0])
+def test_a_count_must_be_written_as_an_integer(tmp_path, count):
+    error = _error(load_layout, _write(tmp_path, _terrain(_apollo(), rocks=count)))
+    assert error.field == "world.terrain.rocks" and "is not a count" in error.message
