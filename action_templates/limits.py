@@ -24,7 +24,8 @@ class Limits:
     yaml_nodes: int = 200_000  # YAML nodes after expanding aliases
     yaml_depth: int = 64  # nesting of YAML collections
     string_chars: int = 10_000  # one YAML string
-    cells: int = 4_000_000  # terrain grid points (the height grid or the route's 1 m grid)
+    cells: int = 1_000_000  # terrain grid points (the height grid or the route's 1 m grid)
+    feature_cells: int = 1_000_000_000  # grid points × (rocks + craters): each is drawn on all
     rocks: int = 10_000
     craters: int = 1_000
     receivers: int = 2_000

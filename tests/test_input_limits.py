@@ -203,6 +203,12 @@ def _terrain(data: dict, **fields) -> dict:
 
 WORK = [
     ("cells", lambda d: _terrain(d, resolution_m=0.01), "asks for 2.2e+07 cells", "5e7"),
+    (
+        "feature_cells",
+        lambda d: _terrain(d, size_m=[995, 995], resolution_m=1.0, rocks=2000),
+        "asks for 1.99e+09 feature cells, more than the limit 1e+09",
+        "3e9",
+    ),
     ("rocks", lambda d: _terrain(d, rocks=20_000), "asks for 2e+04 rocks", "30000"),
     ("craters", lambda d: _terrain(d, craters=2_000), "asks for 2e+03 craters", "3000"),
     (

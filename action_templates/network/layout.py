@@ -384,14 +384,18 @@ def _check_work(doc: Document, terrain: TerrainSpec, receivers: int) -> None:
     (sx, sy), resolution = terrain.size_m, terrain.resolution_m
     height_grid = (sx / resolution + 1) * (sy / resolution + 1)
     route_grid = (sx + 1) * (sy + 1)  # the route's 1 m grid
+    cells = max(height_grid, route_grid)
     checks = [
-        ("cells", max(height_grid, route_grid), ("world", "terrain", "size_m")),
+        ("cells", cells, ("world", "terrain", "size_m")),
         ("receivers", receivers, ("receivers",)),
     ]
+    features = 0
     for name in ("rocks", "craters"):
         given = getattr(terrain, name)
         count = given if isinstance(given, int) else len(given)
         checks.append((name, count, ("world", "terrain", name)))
+        features += count
+    checks.append(("feature_cells", cells * features, ("world", "terrain")))
     survey = doc.data.get("survey") or {}
     spacing = float(survey.get("shot_spacing_m", 0.0))
     if spacing > 0:
