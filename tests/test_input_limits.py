@@ -448,3 +448,17 @@ def test_process_model_time_is_bounded(tmp_path, monkeypatch, parameters, messag
 def test_a_count_must_be_written_as_an_integer(tmp_path, count):
     error = _error(load_layout, _write(tmp_path, _terrain(_apollo(), rocks=count)))
     assert error.field == "world.terrain.rocks" and "is not a count" in error.message
+
+
+@pytest.mark.parametrize(
+    "command", [["plan"], ["templates", "validate"], ["soil", "predict"]], ids=" ".join
+)
+def test_the_cli_refuses_a_fifo_and_a_device_in_one_line(tmp_path, capsys, command):
+    fifo = tmp_path / "input.yaml"
+    os.mkfifo(fifo)
+    for path in (str(fifo), "/dev/zero"):
+        began = time.perf_counter()
+        assert main([*command, path]) == 2
+        assert time.perf_counter() - began < 2.0
+        err = capsys.readouterr().err
+        assert err.startswith(f"{path}: ") and err.count("\n") == 1, err
