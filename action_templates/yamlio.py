@@ -269,7 +269,9 @@ def read_input(path: str | Path, what: str = "(file)") -> str:
     """Return the text of the input file ``path``: a regular file of at most the
     ``file_bytes`` limit, in UTF-8; raise :class:`InputError` otherwise (without waiting on
     a FIFO or reading a device)."""
-    check_path_text(path, None, what, str(path))
+    text = str(path)
+    plain = len(text) <= 200 and _CONTROL.search(text) is None
+    check_path_text(text if plain else brief(text, 60), None, what, text)
     limit = limits().file_bytes
     try:
         fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)

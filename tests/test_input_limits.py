@@ -86,7 +86,8 @@ def test_non_utf8_names_its_line(tmp_path):
 
 
 def test_a_nul_in_the_path_is_an_input_error():
-    assert "control character" in _error(load_document, Path("lay\x00out.yaml")).message
+    error = _error(load_document, Path("lay\x00out.yaml"))
+    assert "control character" in error.message and error.file == "'lay\\x00out.yaml'"
 
 
 # --- the YAML ----------------------------------------------------------------------------
