@@ -134,8 +134,8 @@ def refresh_task_inertia(
     q, _, _, _, _, _, jacobian, mass_matrix = unpack(state, dof)
     design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
     if not needs_redesign(q, design_q):
-        empty = np.zeros((0, 0))
-        return False, empty, empty, True
+        nothing = mass_matrix[:0, :0]  # a view: no allocation on the steps that reuse it
+        return False, nothing, nothing, True
     fresh_mobility_t, fresh_inertia, factor, factor_inverse, regular = operational_inertia(
         jacobian, mass_matrix
     )
