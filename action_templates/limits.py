@@ -31,6 +31,8 @@ class Limits:
     receivers: int = 2_000
     shots: int = 2_000  # a self-survey's shots
     sim_seconds: int = 600  # simulated time one process-model parameter asks for, s
+    trials: int = 1_000_000  # a campaign's trials, over its controllers and depths
+    workers: int = 256  # a campaign's local worker processes
 
     def check(self, name: str, estimate: float, file: str, line: int | None, field: str) -> None:
         """Raise :class:`InputError` if ``estimate`` exceeds limit ``name``."""

@@ -130,6 +130,18 @@ def test_campaign_arguments_that_cannot_run_are_refused(capsys, args, field):
     assert len(err.splitlines()) == 1 and f": {field}: " in err
 
 
+def test_a_campaign_over_the_trial_limit_is_refused_before_any_trial(capsys, monkeypatch):
+    """The trials counted over controllers and depths: 3 × 2 × 2 = 12 over a limit of 10."""
+    monkeypatch.setenv("ACTION_TEMPLATES_LIMITS", "trials=10")
+    args = ["--controllers", "impedance", "impedance_ff", "--depth-mm", "70", "90"]
+    assert main(["campaign", "--insertion", "clay_particles", "--trials", "3", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and ": trials: asks for 12 trials" in err
+    monkeypatch.setenv("ACTION_TEMPLATES_LIMITS", "workers=4")
+    assert main(["campaign", "--insertion", "clay_particles", "--trials", "1", "--workers", "5"])
+    assert ": workers: asks for 5 workers" in capsys.readouterr().err
+
+
 def test_the_density_reaches_the_measured_c1_and_the_pass_mark_decides(tmp_path: Path):
     soil = str(SOILS_DIR / "clay_particles.yaml")
     dense = (parse_variation("soil.density_kg_m3=40%"),)

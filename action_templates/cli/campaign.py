@@ -15,6 +15,7 @@ from ..control import CONTROLLER_NAMES
 from ..errors import InputError
 from ..execution.interrupts import Interrupted, interruptible
 from ..execution.outputs import write_text
+from ..limits import limits
 from ..network.layout import load_layout
 from ..plots import plot_campaign
 from ..progress import ProgressBar
@@ -86,6 +87,10 @@ def run_campaign_command(args: argparse.Namespace) -> int:
     """Run the campaign and write its summary."""
     if args.trials < 1 or args.workers < 1:
         raise InputError("(arguments)", None, "trials", "--trials and --workers must be ≥ 1")
+    bounds = limits()
+    bounds.check("workers", args.workers, "(arguments)", None, "workers")
+    runs = len(args.controllers) * len(args.depth_mm) if args.insertion else 1
+    bounds.check("trials", args.trials * runs, "(arguments)", None, "trials")
     if args.seed < 0:
         raise InputError("(arguments)", None, "seed", f"--seed must be ≥ 0, got {args.seed}")
     try:
