@@ -12,7 +12,13 @@ from ..errors import InputError
 from ..execution.events import StepFinished
 from ..execution.interrupts import Interrupted, interruptible
 from ..execution.network import NetworkRun, deploy_network
-from ..execution.outputs import OutputFolder, check_output_file, plain_name, replacing
+from ..execution.outputs import (
+    OutputFolder,
+    check_output_file,
+    plain_name,
+    replacing,
+    write_text,
+)
 from ..execution.report import write_report
 from ..execution.self_survey import survey_network, write_miniseed
 from ..execution.stationxml import (
@@ -22,7 +28,7 @@ from ..execution.stationxml import (
     write_stationxml,
 )
 from ..network.layout import load_layout
-from ..planning.pddl import write_pddl
+from ..planning.pddl import pddl_files
 from ..planning.planner import NetworkPlan, plan_network
 from ..plots import plot_network_map
 from ..survey.run import SurveyResult
@@ -112,8 +118,10 @@ def run_plan(args: argparse.Namespace) -> int:
     _report_user_templates(registry, plan)
     if args.pddl:
         headers = [t.header for t in registry.templates.values()]
-        for path in write_pddl(plan, registry.vocabulary, headers, args.pddl):
-            print(f"wrote {path}")
+        for name, text in pddl_files(plan, registry.vocabulary, headers).items():
+            path = args.pddl / name
+            check_output_file(path, "--pddl")
+            print(f"wrote {write_text(path, text)}")
     return 0
 
 

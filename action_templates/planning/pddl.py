@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 
 from ..model.actions import TemplateHeader
 from ..model.logic import Fact, Literal, Vocabulary
@@ -243,16 +242,12 @@ def pddl_steps(plan: NetworkPlan) -> list[tuple[str, tuple[str, ...]]]:
     return steps
 
 
-def write_pddl(
-    plan: NetworkPlan, vocabulary: Vocabulary, headers: Iterable[TemplateHeader], folder: Path
-) -> list[Path]:
-    """Write ``domain.pddl`` and ``problem.pddl`` into ``folder``, every drivable pair of
-    places a road."""
-    folder.mkdir(parents=True, exist_ok=True)
-    domain = folder / "domain.pddl"
-    problem = folder / "problem.pddl"
-    domain.write_text(domain_pddl("geophone-deployment", vocabulary, headers), encoding="utf-8")
-    problem.write_text(
-        problem_pddl("geophone-deployment", plan, drive_lengths(plan)), encoding="utf-8"
-    )
-    return [domain, problem]
+def pddl_files(
+    plan: NetworkPlan, vocabulary: Vocabulary, headers: Iterable[TemplateHeader]
+) -> dict[str, str]:
+    """Return ``domain.pddl`` and ``problem.pddl`` by file name, every drivable pair of places
+    a road (the caller writes them)."""
+    return {
+        "domain.pddl": domain_pddl("geophone-deployment", vocabulary, headers),
+        "problem.pddl": problem_pddl("geophone-deployment", plan, drive_lengths(plan)),
+    }
