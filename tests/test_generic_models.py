@@ -19,6 +19,7 @@ from action_templates.process.generic import (
     HoldStill,
     MoveToolRelative,
     ReadTilt,
+    image_path,
     project,
 )
 from action_templates.robot.runtime import Robot
@@ -191,3 +192,10 @@ def test_projection_is_the_simulated_camera():
         x, y = clip[:2] / clip[3]
         expected = ((x + 1) / 2 * width, (1 - y) / 2 * height)
         assert project(point, eye, target, width, height, fov) == pytest.approx(expected)
+
+
+def test_a_picture_never_takes_a_planted_link(tmp_path):
+    """A link at the picture's name, even a broken one, counts as taken: nothing is written
+    through it."""
+    (tmp_path / "G1_site.png").symlink_to(tmp_path / "elsewhere" / "victim.png")
+    assert image_path(tmp_path, "G1", None) == tmp_path / "G1_site_2.png"

@@ -307,10 +307,11 @@ class CameraImage:
 
 
 def image_path(folder: Path, site: str, geophone: str | None) -> Path:
-    """Return a PNG path in ``folder`` for a picture of ``site`` that overwrites nothing."""
+    """Return a PNG path in ``folder`` for a picture of ``site`` that overwrites nothing and
+    follows no link (a planted link, even a broken one, counts as taken)."""
     stem = f"{site}_{geophone or 'site'}"
     path, n = folder / f"{stem}.png", 1
-    while path.exists():
+    while path.exists() or path.is_symlink():
         n += 1
         path = folder / f"{stem}_{n}.png"
     return path
