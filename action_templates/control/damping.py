@@ -42,19 +42,18 @@ REDESIGN_RAD = 1e-3
 class TaskInertia:
     """Λ, M⁻¹ Jᵀ, the damping D and its modes, of the joint angles they were computed at
     (NaN: not yet), in one array the compiled controllers refresh in place
-    (:func:`design_parts`); the attributes are views of it."""
+    (:func:`design_parts`)."""
 
     def __init__(self, dof: int) -> None:
+        self.dof = dof
         self.workspace = np.zeros(design_size(dof))
-        self.design_q, self.mobility_t, self.inertia, self.damping, self.modes = design_parts(
-            self.workspace, dof
-        )
         self.reset()
 
     def reset(self) -> None:
         """Forget the design: the next step computes it afresh."""
-        self.design_q[:] = np.nan
-        self.modes[:] = np.eye(TASK)
+        design_q, _, _, _, modes = design_parts(self.workspace, self.dof)
+        design_q[:] = np.nan
+        modes[:] = np.eye(TASK)
 
 
 #: The task space's dimension: position and orientation.

@@ -212,10 +212,6 @@ class Arm:
         """Return the 6 × n Jacobian (linear over angular rows) of a point in link 7's frame."""
         return self.terms(q, np.zeros(self.dof), point_link)[2]
 
-    def mass_matrix(self, q: Vector) -> Vector:
-        """Return the joint-space inertia M(q), kg·m²."""
-        return self.terms(q, np.zeros(self.dof), np.zeros(3))[3]
-
     def bias_torque(self, q: Vector, dq: Vector) -> Vector:
         """Return gravity, Coriolis and centrifugal torques, plus the payload's weight, N·m."""
         return self.terms(q, dq, np.zeros(3))[4]

@@ -208,9 +208,8 @@ class SoilPlant:
         self.geophone = geophone
         self.truth = truth
         self.surface_z = surface_z
-        #: The surface's height gradient (dz/dx, dz/dy) and the point it is taken about.
+        #: The surface's height gradient (dz/dx, dz/dy), taken about the tip's start.
         self.surface_gradient = np.array(surface_gradient, dtype=float)
-        self._surface_origin = np.array(geophone.tip()[:2], dtype=float)
         self.config = config or PlantConfig()
         cfg = self.config
         self.state = PlantState(len(truth.rocks))
@@ -220,7 +219,7 @@ class SoilPlant:
         constants = np.zeros(17)
         constants[SURFACE_Z] = surface_z
         constants[GRADIENT_X : GRADIENT_Y + 1] = self.surface_gradient
-        constants[ORIGIN_X : ORIGIN_Y + 1] = self._surface_origin
+        constants[ORIGIN_X : ORIGIN_Y + 1] = geophone.tip()[:2]  # the plane is taken about it
         constants[TIP_Z] = geometry.spike_tip_z
         constants[SPIKE_LENGTH] = geometry.spike_length_m
         constants[VERTICAL_STIFFNESS] = cfg.vertical_stiffness_n_m
@@ -270,8 +269,7 @@ class SoilPlant:
 
     def surface_at(self, x: float, y: float) -> float:
         """Return the surface's height at a point (m): the site's plane."""
-        offset = np.array([x, y]) - self._surface_origin
-        return self.surface_z + float(self.surface_gradient @ offset)
+        return plane_height(self._kernel_arguments[0], x, y)
 
     @property
     def depth_m(self) -> float:
@@ -295,6 +293,13 @@ class SoilPlant:
                 body, -1, numbers[FORCE : FORCE + 3], position, world, client
             )
             pybullet.applyExternalTorque(body, -1, numbers[TORQUE : TORQUE + 3], world, client)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def plane_height(constants, x, y):
+    """Return the site's surface plane's height at (x, y), m, from the plant's constants."""
+    c = constants
+    return c[SURFACE_Z] + c[GRADIENT_X] * (x - c[ORIGIN_X]) + c[GRADIENT_Y] * (y - c[ORIGIN_Y])
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -336,8 +341,7 @@ def soil_reaction(
         position[2] + tip_z * axis[2],
     )
     gx, gy = c[GRADIENT_X], c[GRADIENT_Y]
-    surface = c[SURFACE_Z] + gx * (tip[0] - c[ORIGIN_X]) + gy * (tip[1] - c[ORIGIN_Y])
-    depth = surface - tip[2]
+    depth = plane_height(c, tip[0], tip[1]) - tip[2]
     report[:] = 0.0
     report[DEPTH] = depth
     if depth <= 0.0:
@@ -428,7 +432,7 @@ def soil_reaction(
             x = crossing[0] + rocks[i, ROCK_OFFSET]
             y = crossing[1] + rocks[i, ROCK_OFFSET + 1]
             rocks[i, ROCK_CENTRE], rocks[i, ROCK_CENTRE + 1] = x, y
-            ground = c[SURFACE_Z] + gx * (x - c[ORIGIN_X]) + gy * (y - c[ORIGIN_Y])
+            ground = plane_height(c, x, y)
             rocks[i, ROCK_CENTRE + 2] = ground - rocks[i, ROCK_OFFSET + 2]
 
     # Lateral and rocking: the layers the spike has reached push its axis back towards
