@@ -35,13 +35,11 @@ from ..model.logic import (
     Vocabulary,
     parse_literal,
 )
-from ..paths import PROJECT_ROOT
+from ..paths import TEMPLATES_DIR
 from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
 from .deployment import DeploymentProblem, deployment_problem
 from .models import ModelError, check_folders, load_model
 from .postconditions import Postcondition, parse_postcondition
-
-TEMPLATES_DIR = PROJECT_ROOT / "templates"
 
 
 @dataclass(frozen=True)
