@@ -211,7 +211,6 @@ def external_cells(
         return {"FD s": "— unified-planning not installed"}
     environment = get_environment()
     environment.credits_stream = None
-    environment.error_used_name = False  # PDDL allows an object named like a type
     headers = [t.header for t in registry.templates.values()]
     roads = drive_lengths(plan)
     n = len(plan.receivers)

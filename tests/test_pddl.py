@@ -4,11 +4,14 @@ they are installed."""
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from pathlib import Path
 
 import pytest
 
+from action_templates.cli import main
+from action_templates.errors import PlanningError
 from action_templates.network.layout import load_layout
 from action_templates.paths import WORLDS_DIR
 from action_templates.planning.pddl import (
@@ -16,10 +19,11 @@ from action_templates.planning.pddl import (
     domain_pddl,
     drive_lengths,
     pddl_steps,
+    pddl_type,
     problem_pddl,
     tour_roads,
 )
-from action_templates.planning.planner import plan_network
+from action_templates.planning.planner import plan_network, site_object
 from action_templates.templates.registry import load_registry
 
 DOMAIN = "geophone-deployment"
@@ -45,8 +49,7 @@ def _parse(tmp_path: Path, domain: str, problem: str):
     """Return the unified-planning problem of the texts (skip without unified-planning)."""
     io = pytest.importorskip("unified_planning.io")
     shortcuts = pytest.importorskip("unified_planning.shortcuts")
-    shortcuts.get_environment().credits_stream = None
-    shortcuts.get_environment().error_used_name = False  # objects named like their types
+    shortcuts.get_environment().credits_stream = None  # the reader's defaults otherwise
     (tmp_path / "domain.pddl").write_text(domain)
     (tmp_path / "problem.pddl").write_text(problem)
     with warnings.catch_warnings():
@@ -132,3 +135,51 @@ def test_fast_downward_chooses_a_route_that_validates(tmp_path, registry, mars):
         status, cost = _validate(up_problem, steps)
         assert status == "VALID"
         assert cost[0] > 0
+
+
+def test_no_type_is_named_like_an_object_or_a_predicate(registry, mars):
+    domain, problem = _domain(registry), problem_pddl(DOMAIN, mars, tour_roads(mars))
+    assert "rover - rover " not in problem and f"rover - {pddl_type('rover')} " in problem
+    types = {pddl_type(t) for t in registry.vocabulary.types.parents}
+    assert not types & {*mars.objects, *registry.vocabulary.predicates, *registry.templates}
+    assert f"{pddl_type('site')} - {pddl_type('location')}" in domain
+
+
+def test_names_the_export_would_use_twice_are_refused(registry):
+    headers = [t.header for t in registry.templates.values()]
+    renamed = [*headers[:-1], dataclasses.replace(headers[-1], name="station_met")]
+    with pytest.raises(PlanningError, match="station_met names two things"):
+        domain_pddl(DOMAIN, registry.vocabulary, renamed)
+
+
+def test_the_written_pddl_round_trips_through_the_default_reader_and_fast_downward(
+    tmp_path, capsys
+):
+    """`plan --pddl DIR`'s files, read by unified-planning's PDDLReader with its default
+    settings, solved by Fast Downward; the plan reaches the goal by unified-planning's
+    validator and deploys a geophone at every receiver of the layout."""
+    io = pytest.importorskip("unified_planning.io")
+    shortcuts = pytest.importorskip("unified_planning.shortcuts")
+    engines = pytest.importorskip("unified_planning.engines")
+    layout = WORLDS_DIR / "mars_jezero_array.yaml"
+    assert main(["plan", str(layout), "--pddl", str(tmp_path / "pddl")]) == 0
+    capsys.readouterr()
+    shortcuts.get_environment().credits_stream = None
+    problem = io.PDDLReader().parse_problem(
+        str(tmp_path / "pddl" / "domain.pddl"), str(tmp_path / "pddl" / "problem.pddl")
+    )
+    if "fast-downward" not in shortcuts.get_environment().factory.engines:
+        pytest.skip("the fast-downward engine is not installed (up_fast_downward)")
+    with shortcuts.OneshotPlanner(name="fast-downward") as planner:
+        planner.skip_checks = True  # the reader types the integer costs as real
+        result = planner.solve(problem, timeout=60)
+    assert result.plan is not None, result.status
+    with engines.SequentialPlanValidator() as validator:
+        checked = validator.validate(problem, result.plan)
+    assert checked.status.name == "VALID", checked.reason
+    noted = [a for a in result.plan.actions if a.action.name == "note_station"]
+    stations = {a.actual_parameters[1].object().name for a in noted}
+    receivers = {site_object(r.name).lower() for r in load_layout(layout).receivers}
+    assert stations == receivers and len(noted) == len(receivers)
+    geophones = [a.actual_parameters[0].object().name for a in noted]
+    assert len(set(geophones)) == len(geophones)  # a geophone each

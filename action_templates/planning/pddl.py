@@ -21,13 +21,22 @@ order of the stops: a bookkeeping action ``note_station(g, s)`` (no cost) turns
 ``exists`` goal says the same, but Fast Downward's translator joins a conjunction of them
 into one rule over all their variables and does not finish at 30 receivers.) Geometry stays
 out otherwise: PDDL sees only the symbolic headers.
+
+Names follow what unified-planning's ``PDDLReader`` accepts by default (one name, one
+element): a vocabulary type ``T`` is written ``T-type`` (the objects ``rover`` and
+``lander`` have the types ``rover`` and ``lander``; a hyphen occurs in no name the
+vocabulary, the templates or the planner give), a root type is declared under PDDL's
+``object``, and the problem is named after the layout with every character PDDL does not
+allow in a name replaced by ``-``.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Mapping
 
+from ..errors import PlanningError
 from ..model.actions import TemplateHeader
 from ..model.logic import Fact, Literal, Vocabulary
 from .planner import ROVER, NetworkPlan, place_object, site_object
@@ -42,9 +51,18 @@ DEPLOYED = "deployed"
 #: The bookkeeping action that notes a site's station met, whichever geophone it holds.
 NOTE_STATION = "note_station"
 #: The type of the rack's count objects.
-LOAD_TYPE = "rack_load"
+LOAD_TYPE = "rack-load-type"
+#: PDDL's root type.
+PDDL_OBJECT = "object"
+#: The predicates, function and action the export adds to the vocabulary's.
+EXPORT_NAMES = frozenset({"road", "rack_holds", "one_more", "station_met", "drive_cost"})
 
 Roads = Mapping[tuple[str, str], float]  # (from place, to place) -> path length, m
+
+
+def pddl_type(name: str) -> str:
+    """Return the PDDL name of the vocabulary type ``name`` (PDDL's ``object`` kept)."""
+    return name if name == PDDL_OBJECT else f"{name}-type"
 
 
 def _atom(literal: Literal) -> str:
@@ -85,14 +103,27 @@ def domain_pddl(
     """Return the PDDL domain of the vocabulary and the templates, with roads, the rack's
     count and ``note_station``; without ``costs`` no ``:action-costs`` (every action costs
     one)."""
-    types = vocabulary.types.parents
-    root = next(t for t, p in types.items() if p is None)
-    type_lines = " ".join(f"{t} - {p}" for t, p in types.items() if p is not None)
-    location = vocabulary.predicates[AT_BASE].types[1]
-    rover = vocabulary.predicates[IN_RACK].types[1]
-    geophone, site = vocabulary.predicates[DEPLOYED].types
+    headers = list(headers)
+    names = [*EXPORT_NAMES, NOTE_STATION, *vocabulary.predicates, *(h.name for h in headers)]
+    clash = sorted({n for n in names if names.count(n) > 1})
+    if clash:
+        raise PlanningError(
+            f"cannot export PDDL: {', '.join(clash)} names two things (a predicate, a "
+            "template or one the export adds: road, rack_holds, one_more, station_met, "
+            "drive_cost, note_station)"
+        )
+    type_lines = " ".join(
+        f"{pddl_type(t)} - {pddl_type(p or PDDL_OBJECT)}"
+        for t, p in vocabulary.types.parents.items()
+        if t != PDDL_OBJECT
+    )
+    location = pddl_type(vocabulary.predicates[AT_BASE].types[1])
+    rover = pddl_type(vocabulary.predicates[IN_RACK].types[1])
+    geophone, site = (pddl_type(t) for t in vocabulary.predicates[DEPLOYED].types)
     predicates = " ".join(
-        "(" + " ".join([p.name, *(f"?a{i} - {t}" for i, t in enumerate(p.types))]) + ")"
+        "("
+        + " ".join([p.name, *(f"?a{i} - {pddl_type(t)}" for i, t in enumerate(p.types))])
+        + ")"
         for p in vocabulary.predicates.values()
     )
     predicates += (
@@ -109,7 +140,7 @@ def domain_pddl(
         )
     actions = []
     for header in headers:
-        parameters = [f"?{p.name} - {p.type}" for p in header.parameters]
+        parameters = [f"?{p.name} - {pddl_type(p.type)}" for p in header.parameters]
         preconditions = [_atom(lit) for lit in header.preconditions]
         effects = [_atom(lit) for lit in header.add]
         effects += [f"(not {_atom(lit)})" for lit in header.delete]
@@ -141,7 +172,7 @@ def domain_pddl(
     return (
         f"(define (domain {name})\n"
         f"  (:requirements {requirements})\n"
-        f"  (:types {type_lines} {LOAD_TYPE} - {root})\n"
+        f"  (:types {type_lines} {LOAD_TYPE} - {PDDL_OBJECT})\n"
         f"  (:predicates {predicates})\n" + functions + "\n".join(actions) + ")\n"
     )
 
@@ -197,9 +228,16 @@ def _station_deployed(plan: NetworkPlan) -> set[Fact]:
 def problem_pddl(domain: str, plan: NetworkPlan, roads: Roads, costs: bool = True) -> str:
     """Return the PDDL problem of a planned network whose rover may drive along ``roads``;
     with ``costs`` each drive costs its length (cm) and the metric is the total."""
+    names = [name.lower() for name in plan.objects]  # PDDL names ignore case
+    twins = sorted({n for n in names if names.count(n) > 1})
+    if twins:
+        raise PlanningError(
+            f"cannot export PDDL: the objects {', '.join(twins)} differ only in case "
+            "(rename a receiver)"
+        )
     capacity = plan.layout.rack_capacity
     loads = " ".join(f"load{i}" for i in range(capacity + 1))
-    objects = " ".join(f"{name} - {kind}" for name, kind in plan.objects.items())
+    objects = " ".join(f"{name} - {pddl_type(kind)}" for name, kind in plan.objects.items())
     init = [_fact(f) for f in sorted(plan.initial)]
     init.append(f"(rack_holds {ROVER} load{_rack_load(plan)})")
     init += [f"(one_more load{i} load{i + 1})" for i in range(capacity)]
@@ -216,7 +254,8 @@ def problem_pddl(domain: str, plan: NetworkPlan, roads: Roads, costs: bool = Tru
     goal = [f"(station_met {site_object(r)})" for r in sorted(plan.station_goals)]
     goal += [_fact(f) for f in sorted(plan.goal - _station_deployed(plan))]
     metric = "\n  (:metric minimize (total-cost))" if costs else ""
-    problem = plan.layout.name.replace(" ", "-")
+    problem = re.sub(r"[^A-Za-z0-9_-]", "-", plan.layout.name)
+    problem = problem if problem[:1].isalpha() else f"network-{problem}"
     return (
         f"(define (problem {problem})\n  (:domain {domain})\n"
         f"  (:objects {objects} {loads} - {LOAD_TYPE})\n"
