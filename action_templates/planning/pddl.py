@@ -121,9 +121,7 @@ def domain_pddl(
     rover = pddl_type(vocabulary.predicates[IN_RACK].types[1])
     geophone, site = (pddl_type(t) for t in vocabulary.predicates[DEPLOYED].types)
     predicates = " ".join(
-        "("
-        + " ".join([p.name, *(f"?a{i} - {pddl_type(t)}" for i, t in enumerate(p.types))])
-        + ")"
+        "(" + " ".join([p.name, *(f"?a{i} - {pddl_type(t)}" for i, t in enumerate(p.types))]) + ")"
         for p in vocabulary.predicates.values()
     )
     predicates += (
