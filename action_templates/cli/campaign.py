@@ -17,7 +17,7 @@ from ..execution.interrupts import Interrupted, interruptible
 from ..execution.outputs import write_text
 from ..limits import limits
 from ..network.layout import load_layout
-from ..plots import plot_campaign
+from ..plots import plot_campaign, save_figure
 from ..progress import ProgressBar
 from ..soil.parameters import resolve_soil
 
@@ -157,7 +157,7 @@ def run_campaign_command(args: argparse.Namespace) -> int:
     title = f"{name}, {len(trials)} trials, seed {args.seed}, vary {varied}"
     summary = summary_markdown(rows, title)
     write_text(out / "summary.md", summary)
-    plot_campaign(rows, out / "campaign.png", title)
+    save_figure(plot_campaign(rows, title), out / "campaign.png")
     print(summary, end="")
     print(f"wrote {out / TRIALS_FILE}, {out / 'summary.md'}, {out / 'campaign.png'}")
     return 0

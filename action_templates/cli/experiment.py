@@ -30,6 +30,7 @@ from ..plots import (
     plot_packings,
     plot_soil_forces,
     plot_stiffness_sweep,
+    save_figure,
 )
 from ..progress import ProgressBar
 from ..soil.feme import SPIKE_LENGTH_M
@@ -234,13 +235,13 @@ def _write_experiment(
                     {r.result.controller: r.result.trace.housing_force_n for r in forced},
                 )
             )
-        plot_depth_tracking(panels, folder / "fig6.png")
-        plot_soil_forces(panels, folder / "fig7.png")
+        save_figure(plot_depth_tracking(panels), folder / "fig6.png")
+        save_figure(plot_soil_forces(panels), folder / "fig7.png")
         if len(settings.stiffnesses_n_m) > 1:
-            plot_stiffness_sweep(metric_rows(runs), folder / "stiffness.png")
+            save_figure(plot_stiffness_sweep(metric_rows(runs)), folder / "stiffness.png")
         if settings.plants > 1:
             write_summary(runs, folder / "summary.csv")
-            plot_packings(metric_rows(runs), folder / "packings.png")
+            save_figure(plot_packings(metric_rows(runs)), folder / "packings.png")
     if len(settings.stiffnesses_n_m) > 1:
         print(f"wrote {args.out / 'stiffness.png'}")
     for run in runs:

@@ -30,7 +30,7 @@ from ..execution.stationxml import (
 from ..network.layout import load_layout
 from ..planning.pddl import pddl_files
 from ..planning.planner import NetworkPlan, plan_network
-from ..plots import plot_network_map
+from ..plots import plot_network_map, save_figure
 from ..survey.run import SurveyResult
 from ..survey.sensor import GeophoneSensor
 from ..templates.registry import Registry, load_registry
@@ -260,7 +260,7 @@ def _write_outputs(
     paths."""
     json_path, md_path = write_report(run, out, survey)
     with replacing(out / "map.png") as temporary:
-        plot_network_map(run, temporary)
+        save_figure(plot_network_map(run), temporary)
     written = [json_path, md_path, out / "map.png"]
     if stationxml and sensor is not None:
         written.append(write_stationxml(run, stationxml, sensor))

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..csvio import read_table
 from ..errors import InputError
-from ..plots import ForceCurve, plot_fit, plot_force_curves
+from ..plots import ForceCurve, plot_fit, plot_force_curves, save_figure
 from ..progress import ProgressBar
 from ..soil.dem import DemProfileModel, DemSettings, run_dem_ensemble, run_dem_profile
 from ..soil.empirical import fit_c1_c2, uncertainty_text
@@ -159,14 +159,14 @@ def _dem_ensemble(soil: Soil, args, settings: DemSettings, progress, command: st
     )
     print(f"quadratic fit to all: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
     if args.plot:
-        plot_fit(
+        figure = plot_fit(
             np.concatenate([t.depth_m for t in traces]),
             np.concatenate([t.force_n for t in traces]),
             fit,
-            args.plot,
             f"YADE-DEM penetration of {soil.name}: {len(traces)} packings",
             sample_label="YADE traces",
         )
+        save_figure(figure, args.plot)
         print(f"wrote {args.plot}")
     return 0
 
@@ -222,7 +222,8 @@ def run_predict(args: argparse.Namespace) -> int:
             )
             for soil, name, f in curves
         ]
-        plot_force_curves(lines, args.plot, "Predicted soil resistance on an 8 mm spike")
+        figure = plot_force_curves(lines, "Predicted soil resistance on an 8 mm spike")
+        save_figure(figure, args.plot)
         print(f"wrote {args.plot}")
     return 0
 
@@ -263,7 +264,7 @@ def run_fit(args: argparse.Namespace) -> int:
     print()
     print(fit.yaml_block(), end="")
     if args.plot:
-        plot_fit(depth, force, fit, args.plot, f"Empirical fit of {args.data.name}")
+        save_figure(plot_fit(depth, force, fit, f"Empirical fit of {args.data.name}"), args.plot)
         print(f"wrote {args.plot}", file=sys.stderr)
     return 0
 
@@ -298,13 +299,13 @@ def run_dem_profile_command(args: argparse.Namespace) -> int:
     print(f"quadratic fit: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
     print(f"R² = {fit.r_squared:.3f}, residual RMS = {fit.rms_n:.3g} N (discontinuous soil)")
     if args.plot:
-        plot_fit(
+        figure = plot_fit(
             trace.depth_m,
             trace.force_n,
             fit,
-            args.plot,
             f"YADE-DEM penetration of {soil.name} (seed {args.seed})",
             sample_label="YADE trace",
         )
+        save_figure(figure, args.plot)
         print(f"wrote {args.plot}")
     return 0
