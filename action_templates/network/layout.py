@@ -15,6 +15,14 @@ ISO 8601) the deployment starts at, so the stations' dates are the deployment's.
 ``origin`` ties the local frame to the body's latitude and longitude; its longitude is
 normalised to (−180°, 180°] here, so a Mars longitude of 226.2° E is −133.8°.
 
+The terrain is generated (``size_m``, ``resolution_m``, ``roughness_m``, craters and rocks)
+or read from a GeoTIFF elevation model, ``dem`` (:mod:`.dem`; docs/terrain.md): then the
+DEM's heights are used as they are, so ``resolution_m``, ``roughness_m`` and ``craters``
+are refused beside it; ``rocks`` is a list, a count of random ones, or a rock map (a CSV of
+``easting_m, northing_m, radius_m`` in the DEM's map coordinates); ``origin`` places the
+layout's (0, 0) on the map (default the DEM's centre) and ``size_m`` with ``center`` the
+area used (default the whole DEM).
+
 Optional goals say what must hold at the end besides every geophone deployed:
 ``station_goals`` are literals over the one variable ``s``, each to hold for every receiver
 with ``s`` bound to its site object (e.g. ``imaged(s)``); ``goals`` are ground facts over
@@ -27,11 +35,14 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from ..csvio import read_table
 from ..errors import InputError
 from ..limits import limits
 from ..model.logic import Fact, LogicError, parse_fact, parse_literal
@@ -39,6 +50,7 @@ from ..soil.parameters import GRAVITY_M_S2, Soil, load_soil, resolve_soil, shipp
 from ..survey.refraction import TwoLayer
 from ..survey.waveforms import ShotSettings
 from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
+from .dem import AreaError, DemError, HeightGrid, open_dem
 
 XY = tuple[float, float]
 STATION_VARIABLE = "s"  # the variable of a station goal: the receiver's site object
@@ -69,7 +81,9 @@ class SoilRegion:
 
 @dataclass(frozen=True)
 class TerrainSpec:
-    """The terrain to generate: size and grid (m), roughness (m), craters and rocks."""
+    """The terrain: its area (size and centre, m), and either what to generate (grid
+    spacing and roughness, m) or the heights read from a DEM (``grid``); craters and rocks
+    (counts of random ones, or lists)."""
 
     size_m: XY
     center: XY
@@ -77,6 +91,7 @@ class TerrainSpec:
     roughness_m: float = 0.02
     craters: int | tuple[dict[str, Any], ...] = 0
     rocks: int | tuple[dict[str, Any], ...] = 0
+    grid: HeightGrid | None = None  # a DEM's heights; None: generated
 
     def contains(self, point: XY, margin_m: float = 0.0) -> bool:
         """Return whether ``point`` lies on the terrain, ``margin_m`` inside its edge."""
@@ -196,14 +211,21 @@ def from_bearing(origin: XY, distance_m: float, bearing_deg: float) -> XY:
     return origin[0] + distance_m * math.sin(b), origin[1] + distance_m * math.cos(b)
 
 
+def _input_file(doc: Document, where: tuple, name: str, what: str) -> Path:
+    """Return the file ``name`` names, relative to the layout unless absolute; refuse a
+    name that cannot be a path or a file that is not there."""
+    check_path_text(doc.path, doc.line_of(where), field_name(where), name)
+    path = Path(name) if Path(name).is_absolute() else doc.path.parent / name
+    if not path.is_file():
+        raise doc.error(where, f"no such {what} file: {brief(str(path), 120)}")
+    return path
+
+
 def _soil(doc: Document, where: tuple, name: str) -> Soil:
     """Return a shipped soil by name, or a soil file given relative to the layout; a soil
     file's own mistake is reported at the layout's line too, briefly."""
     if name.endswith((".yaml", ".yml")):
-        check_path_text(doc.path, doc.line_of(where), field_name(where), name)
-        path = Path(name) if Path(name).is_absolute() else doc.path.parent / name
-        if not path.is_file():
-            raise doc.error(where, f"no such soil file: {brief(str(path), 120)}")
+        path = _input_file(doc, where, name, "soil")
         try:
             return load_soil(path)
         except InputError as exc:
@@ -287,30 +309,9 @@ def layout_from_document(doc: Document) -> Layout:
         codes[code] = where
         receivers.append(Station(r["name"], position, code))
     world = data["world"]
-    terrain_data = world["terrain"]
     lander = tuple(map(float, data["lander"]["position"]))
     points = [lander, *(s.position for s in sources), *(r.position for r in receivers)]
-    center = terrain_data.get("center")
-    if center is None:
-        xs, ys = [p[0] for p in points], [p[1] for p in points]
-        center = ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
-        span = (max(xs) - min(xs), max(ys) - min(ys))
-        size = terrain_data["size_m"]
-        if span[0] > size[0] - 2 or span[1] > size[1] - 2:
-            raise doc.error(
-                ("world", "terrain", "size_m"),
-                f"the lander, sources and receivers span {span[0]:.1f} × {span[1]:.1f} m; "
-                f"the terrain ({size[0]:g} × {size[1]:g} m) must cover them with 1 m to spare",
-            )
-    terrain = TerrainSpec(
-        size_m=tuple(map(float, terrain_data["size_m"])),
-        center=tuple(map(float, center)),
-        resolution_m=float(terrain_data.get("resolution_m", 0.25)),
-        roughness_m=float(terrain_data.get("roughness_m", 0.02)),
-        craters=_features(terrain_data.get("craters", 0)),
-        rocks=_features(terrain_data.get("rocks", 0)),
-    )
-    _check_work(doc, terrain, len(receivers))
+    terrain = _terrain(doc, points, len(receivers))
     margin = 1.0
     for where, point in [
         (("lander", "position"), lander),
@@ -377,6 +378,135 @@ def layout_from_document(doc: Document) -> Layout:
     )
 
 
+#: The generated terrain's fields that a DEM replaces, and why each is refused beside it.
+NOT_WITH_DEM = {
+    "resolution_m": "the DEM's pixels are the grid",
+    "roughness_m": "the DEM's heights are used as they are",
+    "craters": "the DEM's heights hold its craters",
+}
+#: The columns of a rock map: map coordinates in the DEM's CRS and the radius, m.
+ROCK_MAP_COLUMNS = ("easting_m", "northing_m", "radius_m")
+ROCK_MAX_RADIUS_M = 100.0  # as the schema's rock
+
+
+def _terrain(doc: Document, points: list[XY], receivers: int) -> TerrainSpec:
+    """Return the layout's terrain (generated, or a DEM's), its work checked against the
+    limits before any heights are read."""
+    data = doc.data["world"]["terrain"]
+    if "dem" in data:
+        return _dem_terrain(doc, points, receivers)
+    if "origin" in data:
+        raise doc.error(("world", "terrain", "origin"), "applies to a DEM only (give dem)")
+    if isinstance(data.get("rocks"), str):
+        raise doc.error(
+            ("world", "terrain", "rocks"),
+            "a rock map is in a DEM's map coordinates: give dem too, or a list of rocks",
+        )
+    size = tuple(map(float, data["size_m"]))
+    terrain = TerrainSpec(
+        size_m=size,
+        center=_center(doc, points, size),
+        resolution_m=float(data.get("resolution_m", 0.25)),
+        roughness_m=float(data.get("roughness_m", 0.02)),
+        craters=_features(data.get("craters", 0)),
+        rocks=_features(data.get("rocks", 0)),
+    )
+    _check_work(doc, terrain, receivers)
+    return terrain
+
+
+def _center(doc: Document, points: list[XY], size: XY) -> XY:
+    """Return the terrain's centre: the layout's, else the middle of ``points`` (which the
+    terrain must then cover with 1 m to spare)."""
+    center = doc.data["world"]["terrain"].get("center")
+    if center is not None:
+        return tuple(map(float, center))
+    xs, ys = [p[0] for p in points], [p[1] for p in points]
+    span = (max(xs) - min(xs), max(ys) - min(ys))
+    if span[0] > size[0] - 2 or span[1] > size[1] - 2:
+        raise doc.error(
+            ("world", "terrain", "size_m"),
+            f"the lander, sources and receivers span {span[0]:.1f} × {span[1]:.1f} m; "
+            f"the terrain ({size[0]:g} × {size[1]:g} m) must cover them with 1 m to spare",
+        )
+    return ((min(xs) + max(xs)) / 2, (min(ys) + max(ys)) / 2)
+
+
+def _dem_terrain(doc: Document, points: list[XY], receivers: int) -> TerrainSpec:
+    """Return the terrain of a DEM: its area in the layout's frame, its heights there and
+    the rocks (a list, a count, or a rock map)."""
+    data = doc.data["world"]["terrain"]
+    here = ("world", "terrain")
+    for name, why in NOT_WITH_DEM.items():
+        if name in data:
+            raise doc.error((*here, name), f"not with dem: {why}")
+    where = (*here, "dem")
+    path = _input_file(doc, where, data["dem"], "DEM")
+    try:
+        dem = open_dem(path)
+    except DemError as exc:
+        raise doc.error(where, str(exc)) from None
+    origin = tuple(map(float, data.get("origin", dem.centre)))
+    if "size_m" in data:
+        size = tuple(map(float, data["size_m"]))
+        center = _center(doc, points, size)
+    elif "center" in data:
+        raise doc.error((*here, "center"), "give size_m with center (without both: the whole DEM)")
+    else:
+        x0, x1, y0, y1 = dem.centres_extent(origin)
+        size, center = (x1 - x0, y1 - y0), ((x0 + x1) / 2, (y0 + y1) / 2)
+    rocks = data.get("rocks", 0)
+    if isinstance(rocks, str):
+        rocks = _rock_map(doc, (*here, "rocks"), rocks, origin, center, size)
+    terrain = TerrainSpec(
+        size_m=size,
+        center=center,
+        resolution_m=min(dem.pixel_m),
+        roughness_m=0.0,
+        rocks=_features(rocks),
+    )
+    _check_work(doc, terrain, receivers)
+    low = (center[0] - size[0] / 2, center[1] - size[1] / 2)
+    high = (center[0] + size[0] / 2, center[1] + size[1] / 2)
+    try:
+        grid = dem.read(origin, low, high)
+    except AreaError as exc:
+        blame = next((*here, n) for n in ("size_m", "origin", "dem") if n in data)
+        raise doc.error(blame, str(exc)) from None
+    except DemError as exc:
+        raise doc.error(where, str(exc)) from None
+    return replace(terrain, grid=grid)
+
+
+def _rock_map(
+    doc: Document, where: tuple, name: str, origin: XY, center: XY, size: XY
+) -> list[dict[str, Any]]:
+    """Return the rocks of a rock map (CSV, :data:`ROCK_MAP_COLUMNS`) in the layout's
+    frame, those that reach into the terrain's area only."""
+    path = _input_file(doc, where, name, "rock map")
+    try:
+        table = read_table(path, ROCK_MAP_COLUMNS)
+    except InputError as exc:
+        raise doc.error(where, f"not a usable rock map: {exc}") from None
+    east, north, radius = (table.columns[c] for c in ROCK_MAP_COLUMNS)
+    bad = np.flatnonzero((radius <= 0) | (radius > ROCK_MAX_RADIUS_M))
+    if bad.size:
+        line = table.lines[bad[0]]
+        raise doc.error(
+            where,
+            f"not a usable rock map: {path}:{line}: radius_m must lie in "
+            f"(0, {ROCK_MAX_RADIUS_M:g}] m, got {radius[bad[0]]:g}",
+        )
+    x, y = east - origin[0], north - origin[1]
+    inside = (np.abs(x - center[0]) <= size[0] / 2 + radius) & (
+        np.abs(y - center[1]) <= size[1] / 2 + radius
+    )
+    return [
+        {"center": [float(x[i]), float(y[i])], "radius_m": float(radius[i])}
+        for i in np.flatnonzero(inside)
+    ]
+
+
 def _check_work(doc: Document, terrain: TerrainSpec, receivers: int) -> None:
     """Refuse a layout whose terrain, features, receivers or survey shots exceed the
     limits (:mod:`action_templates.limits`), with the estimate."""
@@ -385,8 +515,10 @@ def _check_work(doc: Document, terrain: TerrainSpec, receivers: int) -> None:
     height_grid = (sx / resolution + 1) * (sy / resolution + 1)
     route_grid = (sx + 1) * (sy + 1)  # the route's 1 m grid
     cells = max(height_grid, route_grid)
+    given = doc.data["world"]["terrain"]
+    area = next(n for n in ("size_m", "dem") if n in given)
     checks = [
-        ("cells", cells, ("world", "terrain", "size_m")),
+        ("cells", cells, ("world", "terrain", area)),
         ("receivers", receivers, ("receivers",)),
     ]
     features = 0

@@ -1,11 +1,15 @@
-"""A generated terrain: a height grid with roughness, craters and rocks (m, degrees).
+"""The terrain: a height grid, generated or read from a DEM, with craters and rocks (m,
+degrees).
 
-Roughness is white noise smoothed with a Gaussian of 1 m and scaled to the requested
-standard deviation. A crater of radius R and depth h is a parabolic bowl,
-z = −h (1 − r²/R²) inside, with a rim 0.25 h high that falls off as a Gaussian of width
-0.3 R outside (a simple fresh-crater profile); random craters have R uniform in 2-8 m and
-h = 0.15 R, and keep clear of the layout's stations. Rocks are hemispheres of their
-radius. Heights are interpolated bilinearly; slopes come from central differences.
+A DEM's grid is its pixel centres over the layout's area (:mod:`.dem`), used as it is; a
+generated grid spans the area at ``resolution_m``, with roughness and craters. Roughness
+is white noise smoothed with a Gaussian of 1 m and scaled to the requested standard
+deviation. A crater of radius R and depth h is a parabolic bowl, z = −h (1 − r²/R²) inside,
+with a rim 0.25 h high that falls off as a Gaussian of width 0.3 R outside (a simple
+fresh-crater profile); random craters have R uniform in 2-8 m and h = 0.15 R, and keep
+clear of the layout's stations. Rocks are hemispheres of their radius (random ones on a
+DEM as on a generated grid). Heights are interpolated bilinearly between the grid's
+points; slopes come from central differences of those heights.
 """
 
 from __future__ import annotations
@@ -48,21 +52,25 @@ class Rock:
 
 
 class Terrain:
-    """Heights on a grid over the layout's terrain, with its craters and rocks."""
+    """Heights on a grid over the layout's terrain (generated, or its DEM's), with its
+    craters and rocks."""
 
     def __init__(
         self, spec: TerrainSpec, seed: int, keep_clear: Sequence[XY] = (), clear_m: float = 2.0
     ) -> None:
         self.spec = spec
         rng = np.random.default_rng(seed)
-        nx = max(3, round(spec.size_m[0] / spec.resolution_m) + 1)
-        ny = max(3, round(spec.size_m[1] / spec.resolution_m) + 1)
-        self.x = spec.center[0] + np.linspace(-spec.size_m[0] / 2, spec.size_m[0] / 2, nx)
-        self.y = spec.center[1] + np.linspace(-spec.size_m[1] / 2, spec.size_m[1] / 2, ny)
+        if spec.grid is not None:
+            self.x, self.y = spec.grid.x, spec.grid.y
+        else:
+            nx = max(3, round(spec.size_m[0] / spec.resolution_m) + 1)
+            ny = max(3, round(spec.size_m[1] / spec.resolution_m) + 1)
+            self.x = spec.center[0] + np.linspace(-spec.size_m[0] / 2, spec.size_m[0] / 2, nx)
+            self.y = spec.center[1] + np.linspace(-spec.size_m[1] / 2, spec.size_m[1] / 2, ny)
         self.dx = self.x[1] - self.x[0]
         self.dy = self.y[1] - self.y[0]
         grid_x, grid_y = np.meshgrid(self.x, self.y, indexing="ij")
-        heights = np.zeros_like(grid_x)
+        heights = np.zeros_like(grid_x) if spec.grid is None else spec.grid.heights.copy()
         if spec.roughness_m > 0:
             noise = gaussian_filter(rng.normal(size=grid_x.shape), 1.0 / spec.resolution_m)
             heights += spec.roughness_m * noise / max(noise.std(), 1e-12)

@@ -1,0 +1,196 @@
+"""A digital elevation model (DEM) in a GeoTIFF, read with rasterio, as a grid of heights.
+
+The file is any GeoTIFF whose first and only band holds heights in metres (a band unit that
+is given must say metres; GDAL's band scale and offset are applied), in a *projected* CRS
+whose unit is the metre. A geographic CRS (degrees), a file without a CRS, a rotated or
+sheared geotransform and a south-up raster are refused; pixels need not be square.
+
+A value is the height at its pixel's centre: GDAL's geotransform maps the corner of pixel
+(row, col) to ``(c + a·col, f + e·row)``, so the centre is half a pixel further (GDAL Raster
+Data Model; GDAL moves a PixelIsPoint GeoTIFF's transform by half a pixel on reading, so the
+same holds for it). Between centres the height is bilinear; outside the outermost centres
+it is not defined, and an area reaching there is refused.
+
+The layout's frame is the DEM's map frame shifted: local (x, y) = (easting − E₀,
+northing − N₀), x along the map's easting axis and y along its northing axis, where
+(E₀, N₀) is the layout's ``origin`` (default the DEM's centre). Heights are the DEM's,
+unchanged (its vertical datum). rasterio is imported only here, when a DEM is read
+(``pip install 'action-templates[terrain]'``).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+Vector = NDArray[np.float64]
+XY = tuple[float, float]
+INSTALL = "pip install 'action-templates[terrain]'"
+#: Band units taken as metres (an empty unit is taken as metres too).
+METRE_UNITS = frozenset({"", "m", "metre", "meter", "metres", "meters"})
+#: How far (m) an area may reach past the outermost pixel centres (rounding only).
+EDGE_TOLERANCE_M = 1e-6
+
+
+class DemError(Exception):
+    """A DEM that cannot be used, with the reason (the layout names its field)."""
+
+
+class AreaError(DemError):
+    """An area that reaches past a DEM's pixel centres."""
+
+
+@dataclass(frozen=True, eq=False)
+class HeightGrid:
+    """Heights (m) at the points of a grid: ``heights[i, j]`` at (``x[i]``, ``y[j]``), with
+    ``x`` and ``y`` ascending and evenly spaced (m)."""
+
+    x: Vector
+    y: Vector
+    heights: Vector
+
+
+@dataclass(frozen=True)
+class Dem:
+    """A DEM's georeference, read without its heights: size in pixels, the map coordinates
+    of its upper-left corner and its pixel size (m)."""
+
+    path: Path
+    crs: str
+    columns: int
+    rows: int
+    left: float  # easting of the raster's west edge, m
+    top: float  # northing of its north edge, m
+    pixel_m: XY  # (east-west, north-south) size of a pixel, m
+
+    @property
+    def centre(self) -> XY:
+        """Return the map coordinates (easting, northing) of the raster's centre, m."""
+        return (
+            self.left + self.columns * self.pixel_m[0] / 2,
+            self.top - self.rows * self.pixel_m[1] / 2,
+        )
+
+    def centres_extent(self, origin: XY) -> tuple[float, float, float, float]:
+        """Return (x_min, x_max, y_min, y_max) of the pixel centres in the layout's frame
+        with ``origin`` (easting, northing) at (0, 0), m."""
+        (dx, dy), (e0, n0) = self.pixel_m, origin
+        return (
+            self.left + dx / 2 - e0,
+            self.left + (self.columns - 0.5) * dx - e0,
+            self.top - (self.rows - 0.5) * dy - n0,
+            self.top - dy / 2 - n0,
+        )
+
+    def read(self, origin: XY, low: XY, high: XY) -> HeightGrid:
+        """Return the heights at the pixel centres that the area from ``low`` to ``high``
+        (layout frame, m) interpolates between; raise :class:`AreaError` where the area
+        reaches past the centres, :class:`DemError` where any of those pixels has no data."""
+        rasterio = _rasterio()
+        (dx, dy), (e0, n0) = self.pixel_m, origin
+        # Fractional pixel indices of the area's edges, counted between pixel centres.
+        col_lo = (low[0] + e0 - self.left) / dx - 0.5
+        col_hi = (high[0] + e0 - self.left) / dx - 0.5
+        row_lo = (self.top - (high[1] + n0)) / dy - 0.5
+        row_hi = (self.top - (low[1] + n0)) / dy - 0.5
+        slack_x, slack_y = EDGE_TOLERANCE_M / dx, EDGE_TOLERANCE_M / dy
+        if (
+            col_lo < -slack_x
+            or row_lo < -slack_y
+            or col_hi > self.columns - 1 + slack_x
+            or row_hi > self.rows - 1 + slack_y
+        ):
+            x0, x1, y0, y1 = self.centres_extent(origin)
+            raise AreaError(
+                f"the area x {low[0]:.2f}..{high[0]:.2f}, y {low[1]:.2f}..{high[1]:.2f} m reaches "
+                f"past the DEM's pixel centres (x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f} m)"
+            )
+        c0 = min(max(math.floor(col_lo + slack_x), 0), self.columns - 2)
+        r0 = min(max(math.floor(row_lo + slack_y), 0), self.rows - 2)
+        c1 = max(min(math.ceil(col_hi - slack_x), self.columns - 1), c0 + 1)
+        r1 = max(min(math.ceil(row_hi - slack_y), self.rows - 1), r0 + 1)
+        window = rasterio.windows.Window(c0, r0, c1 - c0 + 1, r1 - r0 + 1)
+        with _open(rasterio, self.path) as dataset:
+            band = dataset.read(1, window=window, masked=True)
+            scale, offset = dataset.scales[0], dataset.offsets[0]
+        values = np.ma.filled(band.astype(float), np.nan)
+        missing = ~np.isfinite(values)
+        if missing.any():
+            row, col = (int(v) for v in np.argwhere(missing)[0])
+            east = self.left + (c0 + col + 0.5) * dx
+            north = self.top - (r0 + row + 0.5) * dy
+            raise DemError(
+                f"{int(missing.sum())} of the {values.size} pixels the terrain uses have no "
+                f"data (the first at easting {east:.2f}, northing {north:.2f} m, layout "
+                f"({east - e0:.2f}, {north - n0:.2f}) m); choose world.terrain.size_m and "
+                "center clear of them"
+            )
+        x = self.left + (np.arange(c0, c1 + 1) + 0.5) * dx - e0
+        y = self.top - (np.arange(r1, r0 - 1, -1) + 0.5) * dy - n0
+        # Rows run north to south: flipped so that y ascends, then indexed [column, row].
+        heights = (values[::-1, :] * scale + offset).T.copy()
+        return HeightGrid(x, y, heights)
+
+
+def _rasterio():
+    """Return the rasterio module, or raise :class:`DemError` saying how to install it."""
+    try:
+        import rasterio
+        import rasterio.windows
+    except ImportError:
+        raise DemError(f"reading a GeoTIFF DEM needs rasterio: {INSTALL}") from None
+    return rasterio
+
+
+def _open(rasterio, path: Path):
+    """Open ``path`` with rasterio (a missing georeference is checked, not warned about)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
+        return rasterio.open(path)
+
+
+def open_dem(path: Path) -> Dem:
+    """Read a DEM's georeference and check it (see the module's docstring); raise
+    :class:`DemError` with the reason."""
+    rasterio = _rasterio()
+    if not path.is_file():
+        raise DemError(f"no such DEM file: {path}")
+    try:
+        dataset = _open(rasterio, path)
+    except rasterio.errors.RasterioIOError:
+        raise DemError(f"{path.name} is not a GeoTIFF (GDAL cannot read it as a raster)") from None
+    with dataset:
+        if dataset.driver != "GTiff":
+            raise DemError(f"{path.name} is not a GeoTIFF (GDAL reads it as {dataset.driver})")
+        if dataset.count != 1:
+            raise DemError(f"a DEM has one band of heights; {path.name} has {dataset.count}")
+        unit = (dataset.units[0] or "").strip().lower()
+        if unit not in METRE_UNITS:
+            raise DemError(f"its heights are in {dataset.units[0]!r}, not metres")
+        crs = dataset.crs
+        if crs is None:
+            raise DemError("it has no CRS: give it a projected one in metres (gdal_edit -a_srs)")
+        if not crs.is_projected:
+            raise DemError(
+                f"its CRS {crs.to_string()[:60]} is geographic (degrees): reproject it to a "
+                "projected CRS in metres (gdalwarp -t_srs)"
+            )
+        unit_name, factor = crs.linear_units_factor
+        if not math.isclose(factor, 1.0):
+            raise DemError(f"its CRS's unit is the {unit_name}, not the metre: reproject it")
+        a, b, c, d, e, f = (dataset.transform[k] for k in range(6))
+        if b != 0 or d != 0 or a <= 0 or e >= 0:
+            raise DemError(
+                f"its geotransform {tuple(round(v, 6) for v in (a, b, d, e))} is rotated, "
+                "sheared or not north-up: warp it north-up (gdalwarp)"
+            )
+        if dataset.width < 2 or dataset.height < 2:
+            raise DemError(
+                f"a DEM needs 2 × 2 pixels at least; it has {dataset.width} × {dataset.height}"
+            )
+        return Dem(path, crs.to_string(), dataset.width, dataset.height, c, f, (a, -e))
