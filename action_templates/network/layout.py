@@ -470,9 +470,8 @@ def _dem_terrain(doc: Document, points: list[XY], receivers: int) -> TerrainSpec
     high = (center[0] + size[0] / 2, center[1] + size[1] / 2)
     try:
         grid = dem.read(origin, low, high)
-    except AreaError as exc:
-        blame = next((*here, n) for n in ("size_m", "origin", "dem") if n in data)
-        raise doc.error(blame, str(exc)) from None
+    except AreaError as exc:  # only a given size_m can reach past the DEM
+        raise doc.error((*here, "size_m"), str(exc)) from None
     except DemError as exc:
         raise doc.error(where, str(exc)) from None
     return replace(terrain, grid=grid)
