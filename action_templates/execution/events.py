@@ -26,23 +26,23 @@ class PlanReady:
 
 @dataclass(frozen=True)
 class StepStarted:
-    """Step ``index`` (``action``, of template ``template``) begins."""
+    """Step ``index`` (``action``, of template ``template``) begins; ``arguments`` maps
+    the template's parameters to the objects the step works on."""
 
     time_s: float
     index: int
     action: str
     template: str
+    arguments: Mapping[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class StepFinished:
-    """Step ``index`` ended with ``result``; ``snapshot`` is where the arm's links and the
-    geophones then were (world, m)."""
+    """Step ``index`` ended with ``result``."""
 
     time_s: float
     index: int
     result: StepResult
-    snapshot: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,42 @@ class Samples:
     index: int
     rate_hz: float
     series: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Motion:
+    """How the world moved during step ``index``, sampled at ``rate_hz`` of simulated time
+    (:class:`~..sim.motion.MotionTape`): ``time_s`` of the run (s) and ``joints_rad``
+    (n × 7, the arm's joint angles); ``base`` the rover's true ground pose as (times,
+    n × 4: x, y, ground z in m, yaw in rad), or None when it did not move; ``geophones``:
+    name -> (times, n × 7: the housing's position in m and quaternion x, y, z, w) for those
+    that moved; ``models``: "arm", "rover", "geophone" -> its URDF file; ``arm_mount``:
+    the arm's URDF root frame in the rover's base frame (position m, quaternion). World
+    frame, truth."""
+
+    time_s: float
+    index: int
+    rate_hz: float
+    samples_s: Any
+    joints_rad: Any
+    base: tuple[Any, Any] | None
+    geophones: Mapping[str, tuple[Any, Any]]
+    models: Mapping[str, Any] = field(default_factory=dict)
+    arm_mount: tuple[Any, Any] = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """The rover's mast camera saw ``image`` (uint8, height × width × RGB) on arriving at
+    ``station``'s site: from ``eye`` towards ``target`` (believed world, m), ``fov_deg`` its
+    vertical field of view."""
+
+    time_s: float
+    station: str
+    image: Any
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+    fov_deg: float
 
 
 @dataclass(frozen=True)
@@ -73,7 +109,9 @@ class RunDone:
     error: str = ""
 
 
-Event = PlanReady | StepStarted | StepFinished | Samples | StationDone | RunDone
+Event = (
+    PlanReady | StepStarted | StepFinished | Samples | Motion | CameraView | StationDone | RunDone
+)
 Observer = Callable[[Event], None]
 
 

@@ -23,8 +23,10 @@ from ..model.actions import GroundedAction
 from ..model.logic import Fact, State
 from ..planning.steps import PlannedStep, StepPlanner
 from ..process.base import Given, SiteMap
+from ..sim.motion import MotionTape
 from ..templates.registry import Registry
 from .events import (
+    Motion,
     Observer,
     PlanReady,
     RunDone,
@@ -57,6 +59,8 @@ class Executor:
         self.planner = StepPlanner(registry, robot, sites, self.settings, output_dir)
         self.observers = list(observers)
         self.given = Given()
+        #: The scene's motion, sampled for the observers (none: no tape, no cost).
+        self.tape = MotionTape.attach(robot.scene) if self.observers else None
 
     def emit(self, event) -> None:
         """Tell the observers of an event."""
@@ -70,14 +74,18 @@ class Executor:
         """Run one step from ``state``; return its result and the next state."""
         template = self.registry.template(step.template)
         action = step.action
-        self.emit(StepStarted(self.robot.time_s, index, action.name, template.name))
+        self.emit(
+            StepStarted(self.robot.time_s, index, action.name, template.name, action.arguments)
+        )
         started_sim, started_wall = self.robot.time_s, time.perf_counter()
 
         def finish(result: StepResult, next_state: State) -> tuple[StepResult, State]:
             if result.series:
                 self._emit_samples(index, started_sim, result.series)
-            snapshot = self.robot.scene.snapshot()
-            self.emit(StepFinished(self.robot.time_s, index, result, snapshot))
+            motion = self.tape.drain() if self.tape is not None else None
+            if motion is not None:
+                self.emit(Motion(self.robot.time_s, index, self.tape.rate_hz, **motion))
+            self.emit(StepFinished(self.robot.time_s, index, result))
             return result, next_state
 
         def refused(feasible: bool, message: str) -> StepResult:

@@ -36,6 +36,8 @@ from ..model.logic import State
 from ..network.layout import Layout, distance
 from ..planning.planner import LANDER, ROVER, NetworkPlan, leg_actions, site_object
 from ..planning.steps import PlannedStep
+from ..process.base import Situation
+from ..process.generic import CameraImage
 from ..robot.localisation import Beacon
 from ..robot.runtime import Robot
 from ..sim.scene import DeploymentScene
@@ -43,11 +45,13 @@ from ..soil.parameters import Soil
 from ..soil.plant_truth import PlantTruth
 from ..soil.truth import Mismatch, plant_truth
 from ..templates.registry import Registry
-from .events import Observer, RunDone, StationDone
+from .events import CameraView, Observer, RunDone, StationDone
 from .executor import Executor
 from .results import StepResult
 
 MAX_ATTEMPTS = 3
+#: The mast camera's view of a site on arrival, told to the observers: width, height, px.
+MAST_VIEW_PX = (320, 240)
 
 
 @dataclass
@@ -248,6 +252,7 @@ def _run(
     avoid: dict[str, set] = {name: set() for name in run.stations}
     tried: dict[str, list[PlannedStep]] = {name: [] for name in run.stations}
     given_up: set[str] = set()
+    viewed: set[str] = set()  # the stations whose site the mast camera has shown
     while queue:
         step = queue.pop(0)
         station = _station_of(by_name, step)
@@ -264,6 +269,10 @@ def _run(
         station.attempts = max(station.attempts, 1)
         tried[station.name].append(step)
         _record(station, result, executor.robot, plan.layout)
+        arrived = result.ok and "base_x_m" in result.measurements
+        if arrived and executor.observers and station.name not in viewed:
+            viewed.add(station.name)
+            _mast_view(executor, plan, station)
         if result.ok:
             if goals[station.name] <= state and not station.ok:
                 station.ok, station.failure = True, ""
@@ -311,6 +320,21 @@ def _station_done(
     executor.emit(StationDone(executor.robot.time_s, station))
     if checkpoint is not None:
         checkpoint(run)
+
+
+def _mast_view(executor: Executor, plan: NetworkPlan, station: StationOutcome) -> None:
+    """Tell the observers what the mast camera (:class:`~..process.generic.CameraImage`'s
+    default mast, TinyRenderer) sees of the station's site from where the rover now is."""
+    robot = executor.robot
+    width, height = MAST_VIEW_PX
+    camera = CameraImage(CameraImage.Parameters(width_px=width, height_px=height))
+    situation = Situation(robot, plan.sites, {}, robot.base_pose)
+    eye = camera.eye(situation, robot.base_pose)
+    target = situation.site_point(site_object(station.name))
+    fov = camera.parameters.fov_deg
+    image = robot.camera_image(eye, target, width, height, fov)
+    xyz = (tuple(float(v) for v in eye), tuple(float(v) for v in target))
+    executor.emit(CameraView(robot.time_s, station.name, image, *xyz, fov))
 
 
 def _record(station: StationOutcome, result: StepResult, robot: Robot, layout: Layout) -> None:

@@ -1,15 +1,27 @@
 """Record a run to a rerun ``.rrd`` file, as an observer of its typed events.
 
-Nothing else in the package calls rerun. The recorder is made from a path alone and learns
-everything from the events: a network's plan brings the terrain as a mesh, the lander,
-sources, planned stations and the route (static); every step's status goes to a text log on
-the ``sim_time`` timeline; the 1 kHz signals a step sampled (decimated) are sent as columns
-(desired and measured spike depth, soil force, feed-forward force); after each step the
-arm's links and every geophone; the rover's base after each drive; the tilt read after each
-release; camera images a step took; each finished station as built, with its source-receiver
-lines and tilt. A blueprint lays it out: the 3-D scene beside the time series and the log.
-Open it with ``rerun FILE.rrd``. Any run can be recorded: a network, one geophone, or the
-insertion experiment (:meth:`RerunRecorder.log_trace`).
+Nothing else in the package calls rerun. The recorder is made from a path (and the run's
+name and seed, which make its recording id unique, under one application id, so that two
+runs open side by side) and learns everything from the events:
+
+* a network's plan: the terrain as a mesh, the lander, sources, planned stations and the
+  route (static, under ``/world``);
+* the scene's motion (:class:`~..execution.events.Motion`, 30 Hz of simulated time): the
+  rover, the arm and every geophone as their URDF models on a transform tree
+  (:mod:`.robots`), so the arm moves, the rover stands at each site and each spike is seen
+  going in;
+* every step's status as a text log (``/log``); the 1 kHz signals a step sampled, decimated
+  to 100 Hz, per station (``/insertion/STATION/depth/{desired,measured,true}``,
+  ``/insertion/STATION/force/{soil,feed_forward}``); the tilt read after each release
+  (``/tilt/STATION/{imu_deg,true_deg}``); the mast camera's view on arriving at each site
+  (``/camera/STATION``); each finished station as built with its source-receiver lines
+  (``/world/as_built/STATION``, ``/world/source_receiver/STATION``), from the moment it is
+  done.
+
+Everything is on two timelines: ``sim_time`` (the run's simulated clock) and ``step`` (the
+step's number from 1; 0 before the first). The blueprint (:mod:`.layout`) opens the 3-D
+view, the log and a tab per station. Open it with ``rerun FILE.rrd``. Any run can be
+recorded: a network, one geophone, or the insertion experiment (:meth:`RerunRecorder.log_trace`).
 
 The stream goes to a segment file beside the recording (``.NAME-part-*.rrd``). After each
 finished station, and at the end, the segment is closed (with its footer) and merged into
@@ -22,16 +34,18 @@ from __future__ import annotations
 
 import os
 import tempfile
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from ..errors import InputError
 from ..execution.events import (
+    CameraView,
     Event,
+    Motion,
     PlanReady,
     RunDone,
     Samples,
@@ -40,34 +54,28 @@ from ..execution.events import (
     StepStarted,
 )
 from ..execution.outputs import replacing
+from ..planning.planner import site_object
+from .layout import blueprint
+from .readback import SERIES, STEP_TIMELINE, TIMELINE, read_series
+from .robots import RobotDrawing
 
-TIMELINE = "sim_time"
+__all__ = ["APPLICATION", "RerunRecorder", "read_series", "recording_id"]
+
 APPLICATION = "action-templates"
 
 
-def blueprint() -> rrb.Blueprint:
-    """Return the layout of the viewer for a deployment."""
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Spatial3DView(name="site", origin="/world"),
-            rrb.Vertical(
-                rrb.TimeSeriesView(name="spike depth", origin="/insertion/depth"),
-                rrb.TimeSeriesView(name="forces", origin="/insertion/force"),
-                rrb.TimeSeriesView(name="tilt after release", origin="/insertion/tilt"),
-                rrb.TextLogView(name="plan and steps", origin="/log"),
-            ),
-            column_shares=[3, 2],
-        ),
-        collapse_panels=True,
-    )
+def recording_id(name: str, seed: int | None = None) -> str:
+    """Return a recording id unique to a run: its name, seed and start (UTC, µs)."""
+    started = datetime.now(UTC).strftime("%Y%m%dT%H%M%S.%fZ")
+    return f"{name}-seed{seed}-{started}" if seed is not None else f"{name}-{started}"
 
 
 class RerunRecorder:
     """Writes what a run does to an .rrd file; call it with each event, then ``close()``."""
 
-    def __init__(self, path: Path, recording_id: str | None = None) -> None:
+    def __init__(self, path: Path, name: str = "run", seed: int | None = None) -> None:
         self.path = Path(path)
-        self.stream = rr.RecordingStream(APPLICATION, recording_id=recording_id)
+        self.stream = rr.RecordingStream(APPLICATION, recording_id=recording_id(name, seed))
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._part = self._new_part()
         self._parts: list[Path] = []  # closed segments not yet merged into the recording
@@ -76,7 +84,10 @@ class RerunRecorder:
         self.stream.save(str(self._part))
         self.stream_id = self.stream.get_recording_id()
         self.plan = None
-        self._built: dict[str, tuple[list[float], str, bool]] = {}
+        self.robots = RobotDrawing(self.stream, TIMELINE, STEP_TIMELINE)
+        self.stations: list[str] = []  # in the order the blueprint shows them
+        self._station_of_step: dict[int, str] = {}
+        self._step = 0
 
     def __enter__(self) -> RerunRecorder:
         return self
@@ -89,14 +100,22 @@ class RerunRecorder:
         if self.failed:
             return
         self.stream.set_time(TIMELINE, duration=event.time_s)
+        if isinstance(event, StepStarted):
+            self._step = event.index + 1
+            self._station_of_step[event.index] = self._station(event.arguments)
+        self.stream.set_time(STEP_TIMELINE, sequence=self._step)
         if isinstance(event, PlanReady):
             self._plan_ready(event)
         elif isinstance(event, StepStarted):
             self.stream.log("log", rr.TextLog(f"start {event.action}", level="DEBUG"))
+        elif isinstance(event, Motion):
+            self.robots(event, self._step)
         elif isinstance(event, StepFinished):
             self._step_finished(event)
         elif isinstance(event, Samples):
-            self._log_series(event.series)
+            self._log_series(self._station_of_step[event.index], event.series)
+        elif isinstance(event, CameraView):
+            self._camera_view(event)
         elif isinstance(event, StationDone):
             self._station_done(event.station)
             self.checkpoint()
@@ -105,12 +124,32 @@ class RerunRecorder:
             self.stream.log("log", rr.TextLog(text, level="INFO" if event.ok else "WARN"))
             self._flush()
 
+    def _station(self, arguments) -> str:
+        """Return the station a step works for: a network's by the geophone or site it
+        names last, else the geophone it binds (``g``), else ``run``."""
+        if self.plan is not None:
+            by_object = {}
+            for placed in self.plan.receivers:
+                by_object[self.plan.assignment[placed.name]] = placed.name
+                by_object[site_object(placed.name)] = placed.name
+            for name in reversed(list(arguments.values())):
+                if name in by_object:
+                    return by_object[name]
+        return arguments.get("g", "run")
+
+    def _shown(self, station: str) -> str:
+        """Give ``station`` a tab in the blueprint (once); return it."""
+        if station not in self.stations:
+            self.stations.append(station)
+        return station
+
     def _plan_ready(self, event: PlanReady) -> None:
         self.stream.log(
             "log", rr.TextLog(f"plan: {len(event.steps)} steps", level="INFO"), static=True
         )
         if getattr(event.plan, "terrain", None) is not None:
             self.plan = event.plan
+            self.stations = [placed.name for placed in event.plan.receivers]
             self._log_world(event.plan)
 
     def _log_world(self, plan) -> None:
@@ -169,57 +208,42 @@ class RerunRecorder:
         self.stream.log(
             "log", rr.TextLog(f"{result.action}: {result.message}{failed}", level=level)
         )
-        self._log_robot(event.snapshot)
         m = result.measurements
-        if "base_x_m" in m:
-            ground = self.plan.terrain.height(m["base_x_m"], m["base_y_m"]) if self.plan else 0.0
-            half_turn = m["base_yaw_rad"] / 2
-            self.stream.log(
-                "world/rover",
-                rr.Boxes3D(
-                    centers=[[m["base_x_m"], m["base_y_m"], float(ground) + 0.3]],
-                    half_sizes=[[0.6, 0.4, 0.25]],
-                    quaternions=[[0.0, 0.0, np.sin(half_turn), np.cos(half_turn)]],
-                    colors=[[90, 160, 90]],
-                ),
-            )
+        station = self._station_of_step[event.index]
         if "tilt_deg" in m:
-            self.stream.log("insertion/tilt/imu_deg", rr.Scalars(m["tilt_deg"]))
+            self._shown(station)
+            self.stream.log(f"tilt/{station}/imu_deg", rr.Scalars(m["tilt_deg"]))
             if "true_tilt_deg" in m:
-                self.stream.log("insertion/tilt/true_deg", rr.Scalars(m["true_tilt_deg"]))
+                self.stream.log(f"tilt/{station}/true_deg", rr.Scalars(m["true_tilt_deg"]))
         for file in result.files:
             if str(file).endswith((".png", ".jpg", ".jpeg")):
                 self.stream.log(f"images/{Path(file).stem}", rr.EncodedImage(path=file))
 
-    def _log_robot(self, snapshot) -> None:
-        """Log the arm as a chain of its links and every geophone as its spike and housing."""
-        if not snapshot:
-            return
-        arm = [list(map(float, p)) for p in snapshot["arm"]]
-        self.stream.log("world/arm", rr.LineStrips3D([arm], colors=[[250, 140, 30]], radii=0.03))
-        spikes, housings, names = [], [], []
-        for name, (tip, top) in snapshot["geophones"].items():
-            spikes.append([list(map(float, tip)), list(map(float, top))])
-            housings.append(list(map(float, top)))
-            names.append(name)
-        if spikes:
-            self.stream.log(
-                "world/geophones/spikes",
-                rr.LineStrips3D(spikes, colors=[[160, 160, 170]], radii=0.004),
-            )
-            self.stream.log(
-                "world/geophones/housings",
-                rr.Points3D(housings, radii=0.03, colors=[[240, 130, 20]], labels=names),
-            )
+    def _camera_view(self, event: CameraView) -> None:
+        """Log the mast camera's view of a station's site (JPEG-compressed)."""
+        self._shown(event.station)
+        image = np.ascontiguousarray(event.image, dtype=np.uint8)
+        self.stream.log(f"camera/{event.station}", rr.Image(image).compress(jpeg_quality=90))
+        self.stream.log(
+            "log",
+            rr.TextLog(f"mast camera at {event.station}: {image.shape[1]}×{image.shape[0]} px"),
+        )
 
-    def _log_series(self, series) -> None:
-        times = rr.TimeColumn(TIMELINE, duration=np.asarray(series["time_s"], dtype=float))
-        for path, key in SERIES_PATHS:
+    def _log_series(self, station: str, series) -> None:
+        self._shown(station)
+        n = len(series["time_s"])
+        times = [
+            rr.TimeColumn(TIMELINE, duration=np.asarray(series["time_s"], dtype=float)),
+            rr.TimeColumn(STEP_TIMELINE, sequence=np.full(n, self._step)),
+        ]
+        for path, key in SERIES:
             if key not in series:
                 continue
             values = np.asarray(series[key], dtype=float)
             self.stream.send_columns(
-                path, indexes=[times], columns=rr.Scalars.columns(scalars=values)
+                f"insertion/{station}/{path}",
+                indexes=times,
+                columns=rr.Scalars.columns(scalars=values),
             )
 
     def log_trace(self, label: str, columns: dict[str, np.ndarray]) -> None:
@@ -237,37 +261,28 @@ class RerunRecorder:
             )
 
     def _station_done(self, station) -> None:
-        """Log every finished station as built, with its source-receiver lines."""
+        """Log a finished station as built, with its source-receiver lines, from now on."""
         if station.as_built_xyz is None:
             return
         tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.1f}°"
-        self._built[station.name] = (
-            list(station.as_built_xyz),
-            f"{station.name} {tilt}",
-            station.ok,
-        )
-        built = [p for p, _, _ in self._built.values()]
+        built = list(station.as_built_xyz)
         self.stream.log(
-            "world/as_built",
+            f"world/as_built/{station.name}",
             rr.Points3D(
-                built,
+                [built],
                 radii=0.12,
-                colors=[
-                    [40, 200, 80] if ok else [230, 40, 40] for _, _, ok in self._built.values()
-                ],
-                labels=[label for _, label, _ in self._built.values()],
+                colors=[[40, 200, 80] if station.ok else [230, 40, 40]],
+                labels=[f"{station.name} {tilt}"],
             ),
-            static=True,
         )
         if self.plan is not None:
             lines = []
             for source in self.plan.layout.sources:
                 z = float(self.plan.terrain.height(*source.position)) + 0.1
-                lines += [[(*source.position, z), p] for p in built]
+                lines.append([(*source.position, z), built])
             self.stream.log(
-                "world/source_receiver",
+                f"world/source_receiver/{station.name}",
                 rr.LineStrips3D(lines, colors=[[230, 60, 40, 120]]),
-                static=True,
             )
 
     def _new_part(self) -> Path:
@@ -301,7 +316,7 @@ class RerunRecorder:
         sources += [part for part in self._parts if part.stat().st_size > 0]
         with replacing(self.path) as temporary:
             merged = rr.RecordingStream(APPLICATION, recording_id=self.stream_id)
-            merged.save(str(temporary), default_blueprint=blueprint())
+            merged.save(str(temporary), default_blueprint=blueprint(self.stations))
             for source in sources:
                 merged.send_chunks(RrdReader(str(source)).stream())
             try:
@@ -324,30 +339,3 @@ class RerunRecorder:
             self.stream = None
             self._parts.append(self._part)
             self._merge()
-
-
-SERIES_PATHS = (
-    ("insertion/depth/desired", "desired_depth_m"),
-    ("insertion/depth/measured", "measured_depth_m"),
-    ("insertion/depth/true", "true_depth_m"),
-    ("insertion/force/soil", "soil_force_n"),
-    ("insertion/force/feed_forward", "feed_forward_n"),
-)
-
-
-def read_series(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Read the scalar time series of a recording back: entity path -> (time s, values)."""
-    store = RrdReader(str(path)).stream().collect()
-    series: dict[str, list[tuple[float, float]]] = {}
-    for chunk in store.stream().to_chunks():
-        batch = chunk.to_record_batch()
-        if "Scalars:scalars" not in batch.schema.names or TIMELINE not in batch.schema.names:
-            continue
-        nanoseconds = batch.column(TIMELINE).cast("int64").to_numpy(zero_copy_only=False)
-        times = (nanoseconds / 1e9).tolist()
-        values = [v[0] for v in batch.column("Scalars:scalars").to_pylist()]
-        series.setdefault(chunk.entity_path, []).extend(zip(times, values, strict=True))
-    return {
-        name: (np.array([t for t, _ in rows]), np.array([v for _, v in rows]))
-        for name, rows in ((n, sorted(r)) for n, r in series.items())
-    }

@@ -26,6 +26,7 @@ from .arm import Arm
 from .camera import ground_patch
 from .geophone import Geophone
 from .imu import Imu
+from .motion import MotionTape
 from .soil_plant import PlantConfig, SoilPlant
 from .world import World
 
@@ -85,6 +86,8 @@ class DeploymentScene:
         for name in geophones:
             self.load_into_rack(name)
         self.time_s = 0.0
+        #: A motion tape sampling the scene for observers (:mod:`.motion`), if attached.
+        self.tape: MotionTape | None = None
 
     @property
     def timestep_s(self) -> float:
@@ -170,6 +173,8 @@ class DeploymentScene:
         self.arm.apply_torque(torque)
         self.world.step()
         self.time_s += self.world.timestep_s
+        if self.tape is not None and self.time_s >= self.tape.due_s:
+            self.tape.sample(self)
 
     # -- deployed geophones out of the loop ---------------------------------------------------
     def freeze(self, name: str) -> None:
@@ -280,23 +285,6 @@ class DeploymentScene:
         )
         self._ground_patches[(x, y)] = body
         return body
-
-    def snapshot(self) -> dict[str, object]:
-        """Return where the arm's links and the geophones are, for observers (world, m)."""
-        links = [
-            np.array(pybullet.getLinkState(self.arm.body, j, physicsClientId=self.world.client)[4])
-            for j in self.arm.joints
-        ]
-        base = np.array(
-            pybullet.getBasePositionAndOrientation(
-                self.arm.body, physicsClientId=self.world.client
-            )[0]
-        )
-        geophones = {
-            name: (g.tip(), g.point(GeophoneGeometry().dock_face_z))
-            for name, g in self.geophones.items()
-        }
-        return {"arm": [base, *links], "geophones": geophones, "base_pose": self.base_pose}
 
     def close(self) -> None:
         """Shut the simulation down."""

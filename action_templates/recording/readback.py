@@ -1,0 +1,87 @@
+"""Reading a recording back: its entity paths, scalar series and transforms over time.
+
+Used by the tests and by ``docs/layout.py`` (the offline picture of the viewer's layout).
+Times are seconds of ``sim_time``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from rerun.chunk import RrdReader
+
+#: The run's simulated clock (a duration timeline) and the step number (a sequence).
+TIMELINE = "sim_time"
+STEP_TIMELINE = "step"
+#: A station's series: path under ``/insertion/STATION`` -> the signal's name in a step.
+SERIES = (
+    ("depth/desired", "desired_depth_m"),
+    ("depth/measured", "measured_depth_m"),
+    ("depth/true", "true_depth_m"),
+    ("force/soil", "soil_force_n"),
+    ("force/feed_forward", "feed_forward_n"),
+)
+
+
+def _chunks(path: Path):
+    return RrdReader(str(path)).stream().collect().stream().to_chunks()
+
+
+def _seconds(batch) -> np.ndarray:
+    return batch.column(TIMELINE).cast("int64").to_numpy(zero_copy_only=False) / 1e9
+
+
+def read_columns(path: Path, component: str) -> dict[str, dict[str, np.ndarray]]:
+    """Read every row of ``component`` (e.g. ``Transform3D:translation``) on ``sim_time``:
+    entity path -> {"time_s", "step" (when logged), "values" (one row each, in time order)}.
+    """
+    rows: dict[str, list[tuple[float, int, object]]] = {}
+    for chunk in _chunks(path):
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if component not in names or TIMELINE not in names:
+            continue
+        steps = (
+            batch.column(STEP_TIMELINE).cast("int64").to_pylist()
+            if STEP_TIMELINE in names
+            else [-1] * batch.num_rows
+        )
+        values = [v[0] if v else None for v in batch.column(component).to_pylist()]
+        rows.setdefault(chunk.entity_path, []).extend(
+            zip(_seconds(batch).tolist(), steps, values, strict=True)
+        )
+    read = {}
+    for entity, entity_rows in rows.items():
+        entity_rows.sort(key=lambda row: row[0])
+        read[entity] = {
+            "time_s": np.array([t for t, _, _ in entity_rows]),
+            "step": np.array([s for _, s, _ in entity_rows]),
+            "values": [v for _, _, v in entity_rows],
+        }
+    return read
+
+
+def read_series(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Read the scalar time series of a recording back: entity path -> (time s, values)."""
+    return {
+        entity: (rows["time_s"], np.array(rows["values"], dtype=float))
+        for entity, rows in read_columns(path, "Scalars:scalars").items()
+    }
+
+
+def entity_paths(path: Path) -> set[str]:
+    """Return every entity path a recording logs to."""
+    return {chunk.entity_path for chunk in _chunks(path)}
+
+
+def read_static(path: Path, component: str) -> dict[str, list]:
+    """Read a static component: entity path -> its values (e.g. ``Asset3D:blob``)."""
+    read = {}
+    for chunk in _chunks(path):
+        if not chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        if component in batch.schema.names:
+            read[chunk.entity_path] = batch.column(component).to_pylist()[-1]
+    return read

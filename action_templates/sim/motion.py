@@ -1,0 +1,140 @@
+"""A motion tape: the scene's moving parts sampled at a fixed rate of simulated time.
+
+The scene advances at 1 kHz; a viewer needs far less. While a tape is attached
+(:meth:`MotionTape.attach`), :meth:`~.scene.DeploymentScene.step` samples it once per
+``1 / rate_hz`` of simulated time (one comparison a step, the reads every 33rd step at
+30 Hz): the arm's joint angles, the rover's base pose on the ground, and every geophone's
+housing pose. The base and a geophone are kept only when they moved since their last sample
+(a planted geophone costs nothing). :meth:`MotionTape.drain` hands the samples over and
+empties the tape. Time in s, lengths in m, angles in rad, quaternions (x, y, z, w).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pybullet
+import pybullet_data
+
+from ..bodies import DECK_HEIGHT_M
+from ..paths import WORLDS_DIR
+from .geophone import GEOPHONE_URDF
+
+if TYPE_CHECKING:
+    from .scene import DeploymentScene
+
+#: The tape's sampling rate, Hz of simulated time.
+TAPE_RATE_HZ = 30.0
+#: The URDF models of what the tape samples, for a viewer to draw: the arm the simulation
+#: loads (:class:`~.arm.Arm`, from ``pybullet_data``), the rover (drawn only: its base is
+#: moved kinematically) and the geophone.
+MODELS = {
+    "arm": Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf",
+    "rover": WORLDS_DIR / "rover.urdf",
+    "geophone": GEOPHONE_URDF,
+}
+
+
+class _Track:
+    """Timestamped rows of one moving thing, kept only when they change."""
+
+    def __init__(self) -> None:
+        self.times: list[float] = []
+        self.rows: list[np.ndarray] = []
+        self.last: np.ndarray | None = None
+
+    def add(self, time_s: float, row: np.ndarray, always: bool = False) -> None:
+        if always or self.last is None or not np.array_equal(row, self.last):
+            self.times.append(time_s)
+            self.rows.append(row)
+            self.last = row
+
+    def take(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if not self.times:
+            return None
+        taken = (np.array(self.times), np.array(self.rows))
+        self.times, self.rows = [], []
+        return taken
+
+
+def arm_mount(scene: DeploymentScene) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Return the arm's URDF root frame in the rover's base frame (position m, quaternion).
+
+    The scene puts the arm's base at ``DECK_HEIGHT_M`` above the ground; PyBullet places a
+    base by its centre of mass (its inertial frame), so the URDF's link frame sits off it by
+    the inverse of the link's inertial origin.
+    """
+    client = scene.world.client
+    info = pybullet.getDynamicsInfo(scene.arm.body, -1, physicsClientId=client)
+    inverse = pybullet.invertTransform(info[3], info[4], physicsClientId=client)
+    position, orientation = pybullet.multiplyTransforms(
+        (0.0, 0.0, DECK_HEIGHT_M), (0.0, 0.0, 0.0, 1.0), *inverse, physicsClientId=client
+    )
+    return tuple(position), tuple(orientation)
+
+
+class MotionTape:
+    """Samples a scene's arm, base and geophones every ``1 / rate_hz`` s of simulated time."""
+
+    def __init__(self, rate_hz: float = TAPE_RATE_HZ) -> None:
+        if rate_hz <= 0:
+            raise ValueError(f"rate_hz must be positive, got {rate_hz}")
+        self.rate_hz = rate_hz
+        #: The simulated time at which the next sample is due, s.
+        self.due_s = 0.0
+        self._count = 0
+        self._joints = _Track()
+        self._base = _Track()
+        self._geophones: dict[str, _Track] = {}
+        #: The arm's URDF root frame in the rover's base frame: position (m), quaternion.
+        self.arm_mount: tuple[tuple[float, ...], tuple[float, ...]] = ((0.0,) * 3, (0.0,) * 4)
+
+    @classmethod
+    def attach(cls, scene: DeploymentScene, rate_hz: float = TAPE_RATE_HZ) -> MotionTape:
+        """Attach a new tape to ``scene`` (its step samples it from now on), sample the
+        scene as it stands, and return the tape."""
+        tape = cls(rate_hz)
+        tape.due_s = scene.time_s
+        tape.arm_mount = arm_mount(scene)
+        scene.tape = tape
+        tape.sample(scene)
+        return tape
+
+    def sample(self, scene: DeploymentScene) -> None:
+        """Read the scene now and set when the next sample is due (every k / rate_hz s)."""
+        time_s = scene.time_s
+        self._joints.add(time_s, scene.arm.joint_state()[0], always=True)
+        x, y, yaw = scene.base_pose
+        self._base.add(time_s, np.array([x, y, scene.height_at(x, y), yaw]))
+        for name, geophone in scene.geophones.items():
+            position, orientation = geophone.pose()
+            track = self._geophones.setdefault(name, _Track())
+            track.add(time_s, np.concatenate([position, orientation]))
+        while self.due_s <= time_s:
+            self._count += 1
+            self.due_s = self._count / self.rate_hz
+
+    def drain(self) -> dict[str, Any] | None:
+        """Return the samples since the last drain and forget them (None if there are none):
+        ``samples_s`` and ``joints_rad`` (n × 7), ``base`` as (times, n × 4: x, y, ground z,
+        yaw) or None when it did not move, and ``geophones``: name -> (times, n × 7:
+        housing position, quaternion) for those that moved; ``models``, :data:`MODELS`;
+        ``arm_mount``, :func:`arm_mount`'s."""
+        joints = self._joints.take()
+        if joints is None:
+            return None
+        geophones = {}
+        for name, track in self._geophones.items():
+            taken = track.take()
+            if taken is not None:
+                geophones[name] = taken
+        return {
+            "samples_s": joints[0],
+            "joints_rad": joints[1],
+            "base": self._base.take(),
+            "geophones": geophones,
+            "models": MODELS,
+            "arm_mount": self.arm_mount,
+        }
