@@ -477,21 +477,27 @@ def _map_legend(stations, scale: float, route_color, refill: bool) -> list:
 
 
 def plot_recording(series: dict, title: str) -> Figure:
-    """Return the time series of a recording as the viewer's two plots show them."""
+    """Return the time series of a recording (:func:`read_series`: entity path -> time s,
+    values) as the viewer's two plots show them: every series whose path has a ``depth``
+    part (m, drawn in mm) above, a ``force`` part (N) below, each labelled by the rest of
+    its path."""
     fig = Figure(figsize=(11, 5.5))
     top, bottom = fig.subplots(2, 1, sharex=True)
+    panels = {"depth": (top, 1000.0), "force": (bottom, 1.0)}
     for name, (t, v) in sorted(series.items()):
-        if name.startswith("/insertion/depth/"):
-            top.plot(t, 1000 * v, ".", ms=1, label=name.rsplit("/", 1)[1])
-        elif name.startswith("/insertion/force/"):
-            bottom.plot(t, v, ".", ms=1, label=name.rsplit("/", 1)[1])
+        parts = name.strip("/").split("/")
+        for kind in panels.keys() & set(parts):
+            ax, factor = panels[kind]
+            label = "/".join(p for p in parts if p not in (kind, "insertion"))
+            ax.plot(t, factor * np.asarray(v), ".", ms=1, label=label)
     top.set_ylabel("spike depth [mm]")
     bottom.set_ylabel("force [N]")
     bottom.set_xlabel("sim_time [s]")
     top.set_title(title)
     for ax in (top, bottom):
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, markerscale=8)
+        if ax.lines:
+            ax.legend(fontsize=8, markerscale=8)
     fig.tight_layout()
     return fig
 
