@@ -158,14 +158,12 @@ def _link_frames(model, q, base_position, base_rotation, rotations, origins):
             (t * ay * ax + s * az, c + t * ay * ay, t * ay * az - s * ax),
             (t * az * ax - s * ay, t * az * ay + s * ax, c + t * az * az),
         )
-        fixed = model[j, ROTATION : ROTATION + 9].reshape(3, 3)
+        x = ROTATION  # X_j, row-major in the model's row (indexed: a reshape costs 30 ns)
         for r in range(3):  # R_j = R_{j−1} X_j G
-            f0 = previous[r, 0] * fixed[0, 0] + previous[r, 1] * fixed[1, 0]
-            f0 += previous[r, 2] * fixed[2, 0]
-            f1 = previous[r, 0] * fixed[0, 1] + previous[r, 1] * fixed[1, 1]
-            f1 += previous[r, 2] * fixed[2, 1]
-            f2 = previous[r, 0] * fixed[0, 2] + previous[r, 1] * fixed[1, 2]
-            f2 += previous[r, 2] * fixed[2, 2]
+            p0, p1, p2 = previous[r, 0], previous[r, 1], previous[r, 2]
+            f0 = p0 * model[j, x] + p1 * model[j, x + 3] + p2 * model[j, x + 6]
+            f1 = p0 * model[j, x + 1] + p1 * model[j, x + 4] + p2 * model[j, x + 7]
+            f2 = p0 * model[j, x + 2] + p1 * model[j, x + 5] + p2 * model[j, x + 8]
             for k in range(3):
                 rotations[j, r, k] = f0 * g[0][k] + f1 * g[1][k] + f2 * g[2][k]
         previous = rotations[j]
@@ -198,19 +196,19 @@ def chain_terms(
     )
     packed = np.empty(size)
     packed[: 2 * n] = joints
-    # One allocation for the working arrays (world frame): link rotations, origins, axes,
-    # centres of mass, inertias, angular velocities and accelerations, joint accelerations.
-    work = np.empty(n * 36 + 18)
-    rotations = work[: 9 * n].reshape(n, 3, 3)
-    origins = work[9 * n : 12 * n].reshape(n, 3)
-    axes = work[12 * n : 15 * n].reshape(n, 3)
-    coms = work[15 * n : 18 * n].reshape(n, 3)
-    inertias = work[18 * n : 27 * n].reshape(n, 3, 3)
-    omega = work[27 * n : 30 * n].reshape(n, 3)
-    alpha = work[30 * n : 33 * n].reshape(n, 3)
-    accel = work[33 * n : 36 * n].reshape(n, 3)
-    turned = work[36 * n : 36 * n + 9].reshape(3, 3)
-    body_inertia = work[36 * n + 9 : 36 * n + 18].reshape(3, 3)
+    # The working arrays (world frame), each allocated in its shape (20 ns; a reshaped view
+    # of one block costs 30 ns): link rotations, origins, axes, centres of mass, inertias,
+    # angular velocities and accelerations, joint accelerations.
+    rotations = np.empty((n, 3, 3))
+    origins = np.empty((n, 3))
+    axes = np.empty((n, 3))
+    coms = np.empty((n, 3))
+    inertias = np.empty((n, 3, 3))
+    omega = np.empty((n, 3))
+    alpha = np.empty((n, 3))
+    accel = np.empty((n, 3))
+    turned = np.empty((3, 3))
+    body_inertia = np.empty((3, 3))
     _link_frames(model, q, base_position, base_rotation, rotations, origins)
     for j in range(n):
         rotation = rotations[j]
@@ -218,14 +216,14 @@ def chain_terms(
         coms[j, 0], coms[j, 1], coms[j, 2] = _add(
             _row(origins, j), _apply(rotation, _at(model, j, COM))
         )
-        local = model[j, INERTIA : INERTIA + 9].reshape(3, 3)  # I Rᵀ, then R (I Rᵀ)
-        for a in range(3):
+        for a in range(3):  # I Rᵀ, then R (I Rᵀ); I row-major in the model's row
+            i0, i1, i2 = (
+                model[j, INERTIA + 3 * a],
+                model[j, INERTIA + 3 * a + 1],
+                model[j, INERTIA + 3 * a + 2],
+            )
             for k in range(3):
-                turned[a, k] = (
-                    local[a, 0] * rotation[k, 0]
-                    + local[a, 1] * rotation[k, 1]
-                    + local[a, 2] * rotation[k, 2]
-                )
+                turned[a, k] = i0 * rotation[k, 0] + i1 * rotation[k, 1] + i2 * rotation[k, 2]
         for r in range(3):
             for k in range(3):
                 inertias[j, r, k] = (

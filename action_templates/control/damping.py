@@ -27,7 +27,6 @@ from .small_linalg import (
     symmetric_eigen,
     symmetric_product,
 )
-from .state import unpack
 
 Vector = NDArray[np.float64]
 
@@ -86,7 +85,10 @@ def design_parts(workspace: Vector, dof: int) -> tuple[Vector, Vector, Vector, V
 @numba.njit(cache=True, error_model="numpy")
 def needs_redesign(q: Vector, design_q: Vector) -> bool:
     """Return whether no design exists yet or a joint has moved over ``REDESIGN_RAD``."""
-    return not np.all(np.abs(q - design_q) <= REDESIGN_RAD)  # NaN: never designed
+    for k in range(q.size):  # noqa: SIM110 (a loop compiles to no temporaries; any() does not)
+        if not abs(q[k] - design_q[k]) <= REDESIGN_RAD:  # NaN: never designed
+            return True
+    return False
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -125,13 +127,17 @@ def operational_inertia(
 
 @numba.njit(cache=True, error_model="numpy")
 def refresh_task_inertia(
-    state: Vector, design: Vector, dof: int
+    q: Vector,
+    jacobian: Vector,
+    mass_matrix: Vector,
+    design_q: Vector,
+    mobility_t: Vector,
+    inertia: Vector,
 ) -> tuple[bool, Vector, Vector, bool]:
-    """Recompute M⁻¹ Jᵀ and Λ into ``design`` (:class:`TaskInertia`) from a packed arm state
-    when :func:`needs_redesign` says so, and remember the joint angles; return whether it
-    did, Λ's factor F and F⁻¹ (:func:`operational_inertia`), and whether the arm is regular."""
-    q, _, _, _, _, _, jacobian, mass_matrix = unpack(state, dof)
-    design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
+    """Recompute M⁻¹ Jᵀ and Λ into a design's views (:func:`design_parts`) from the arm's
+    q, J and M when :func:`needs_redesign` says so, and remember the joint angles; return
+    whether it did, Λ's factor F and F⁻¹ (:func:`operational_inertia`), and whether the arm
+    is regular."""
     if not needs_redesign(q, design_q):
         nothing = mass_matrix[:0, :0]  # a view: no allocation on the steps that reuse it
         return False, nothing, nothing, True

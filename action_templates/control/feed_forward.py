@@ -34,9 +34,25 @@ a rock or a texture peak the soil gives way and the estimate falls back within 2
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
-from ..soil.tabulated import TabulatedForce
-from .state import RobotState
+import numba
+
+from ..soil.tabulated import TabulatedForce, sampled_force
+from .state import RobotState, Vector
+
+
+@numba.njit(cache=True, error_model="numpy")
+def feed_forward_z(
+    desired_tip_z: float, surface_z: float, scale: float, depth_grid_m: Vector, force_n: Vector
+) -> float:
+    """Return f_d,3 = −θ F(x_e,3 − x_d,3) in N (negative: downward; 0 above the surface) for
+    a sampled force law F (:func:`~..soil.tabulated.sampled_force`) and a scale θ (1: eq. 7
+    as the paper writes it; 0: no feed-forward), heights in m. Compiled: the impedance
+    controller's kernel evaluates it every step."""
+    if scale == 0.0:
+        return 0.0
+    return -scale * sampled_force(surface_z - desired_tip_z, depth_grid_m, force_n)
 
 
 @dataclass(frozen=True)
@@ -46,11 +62,11 @@ class SoilFeedForward:
     law: TabulatedForce
     surface_z: float
     controller_name = "impedance_ff"
+    #: The law is taken as it is (θ = 1).
+    scale: ClassVar[float] = 1.0
 
-    def force_z(self, desired_tip_z: float, state: RobotState | None = None) -> float:
-        """Return f_d,3 in N (negative: downward) for a desired tip height in m."""
-        del state
-        return -self.law.force(self.surface_z - desired_tip_z)
+    def update(self, state: RobotState) -> None:
+        """Nothing to learn: the law is fixed."""
 
     def reset(self) -> None:
         """Nothing to reset: the law is fixed."""
@@ -107,9 +123,3 @@ class AdaptiveFeedForward:
             high, max(low, self.scale + gain * (state.tool_force_z - phi * self.scale))
         )
         self._covariance = min((p - gain * phi * p) / lam, self.max_covariance)
-
-    def force_z(self, desired_tip_z: float, state: RobotState | None = None) -> float:
-        """Return f_d,3 in N for a desired tip height, after taking in ``state``'s force."""
-        if state is not None:
-            self.update(state)
-        return -self.scale * self.law.force(self.surface_z - desired_tip_z)

@@ -64,27 +64,40 @@ def matrix_to_quat(rotation: Vector) -> Vector:
     trace = m[0, 0] + m[1, 1] + m[2, 2]
     if trace > 0.0:
         s = 2.0 * math.sqrt(1.0 + trace)
-        q = np.array(
-            [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, s / 4]
+        x, y, z, w = (
+            (m[2, 1] - m[1, 2]) / s,
+            (m[0, 2] - m[2, 0]) / s,
+            (m[1, 0] - m[0, 1]) / s,
+            s / 4,
         )
     elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
         s = 2.0 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
-        q = np.array(
-            [s / 4, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
+        x, y, z, w = (
+            s / 4,
+            (m[0, 1] + m[1, 0]) / s,
+            (m[0, 2] + m[2, 0]) / s,
+            (m[2, 1] - m[1, 2]) / s,
         )
     elif m[1, 1] > m[2, 2]:
         s = 2.0 * math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2])
-        q = np.array(
-            [(m[0, 1] + m[1, 0]) / s, s / 4, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s]
+        x, y, z, w = (
+            (m[0, 1] + m[1, 0]) / s,
+            s / 4,
+            (m[1, 2] + m[2, 1]) / s,
+            (m[0, 2] - m[2, 0]) / s,
         )
     else:
         s = 2.0 * math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
-        q = np.array(
-            [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, s / 4, (m[1, 0] - m[0, 1]) / s]
+        x, y, z, w = (
+            (m[0, 2] + m[2, 0]) / s,
+            (m[1, 2] + m[2, 1]) / s,
+            s / 4,
+            (m[1, 0] - m[0, 1]) / s,
         )
-    if q[3] < 0.0:
-        q = -q
-    return q / np.linalg.norm(q)
+    scale = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
+    if w < 0.0:
+        scale = -scale
+    return np.array([x * scale, y * scale, z * scale, w * scale])
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -94,14 +107,30 @@ def orientation_error(current: Vector, desired: Vector) -> Vector:
     With the mutual quaternion {η, ε} of R_dᵀ R (Caccavale et al. 1999), sign-flipped so that
     η ≥ 0, the error is 2 R_d ε: the rotation that takes the desired frame to the current one.
     """
-    mutual = quat_multiply(quat_conjugate(desired), current)
-    sign = -2.0 if mutual[3] < 0 else 2.0
-    rotation = quat_to_matrix(desired)
-    error = np.empty(3)
-    for r in range(3):
-        error[r] = sign * (
-            rotation[r, 0] * mutual[0] + rotation[r, 1] * mutual[1] + rotation[r, 2] * mutual[2]
-        )
+    # In scalars (each small array costs a few tens of ns, and this runs every millisecond).
+    dx, dy, dz, dw = desired[0], desired[1], desired[2], desired[3]
+    cx, cy, cz, cw = current[0], current[1], current[2], current[3]
+    mx = dw * cx - dx * cw - dy * cz + dz * cy  # {ε, η} = q_d* ⊗ q
+    my = dw * cy + dx * cz - dy * cw - dz * cx
+    mz = dw * cz - dx * cy + dy * cx - dz * cw
+    mw = dw * cw + dx * cx + dy * cy + dz * cz
+    sign = -2.0 if mw < 0 else 2.0
+    error = np.empty(3)  # 2 R_d ε
+    error[0] = sign * (
+        (1 - 2 * (dy * dy + dz * dz)) * mx
+        + 2 * (dx * dy - dz * dw) * my
+        + 2 * (dx * dz + dy * dw) * mz
+    )
+    error[1] = sign * (
+        2 * (dx * dy + dz * dw) * mx
+        + (1 - 2 * (dx * dx + dz * dz)) * my
+        + 2 * (dy * dz - dx * dw) * mz
+    )
+    error[2] = sign * (
+        2 * (dx * dz - dy * dw) * mx
+        + 2 * (dy * dz + dx * dw) * my
+        + (1 - 2 * (dx * dx + dy * dy)) * mz
+    )
     return error
 
 

@@ -30,8 +30,9 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from ..soil.tabulated import TabulatedForce
 from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
-from .feed_forward import AdaptiveFeedForward, SoilFeedForward
+from .feed_forward import AdaptiveFeedForward, SoilFeedForward, feed_forward_z
 from .geometry import orientation_error
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
 
@@ -68,8 +69,12 @@ class ImpedanceGains:
 
 @numba.njit(cache=True, error_model="numpy")
 def task_torque(
-    state: Vector,
-    design: Vector,
+    q: Vector,
+    dq: Vector,
+    bias_torque: Vector,
+    jacobian: Vector,
+    mobility_t: Vector,
+    inertia: Vector,
     wrench: Vector,
     posture: Vector,
     nullspace_stiffness: float,
@@ -77,10 +82,9 @@ def task_torque(
 ) -> Vector:
     """Return τ = Jᵀ f + Nᵀ (k (q₀ − q) − d q̇) + τ_bias for a task wrench f (N, N·m), with
     the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ: Nᵀ h = h − Jᵀ Λ
-    (M⁻¹ Jᵀ)ᵀ h; the arm from its packed ``state``, Λ and M⁻¹ Jᵀ from ``design``."""
+    (M⁻¹ Jᵀ)ᵀ h; the arm's parts from :func:`~.state.unpack`, Λ and M⁻¹ Jᵀ from
+    :func:`~.damping.design_parts`."""
     dof = posture.size
-    q, dq, _, _, _, bias_torque, jacobian, _ = unpack(state, dof)
-    _, mobility_t, inertia, _, _ = design_parts(design, dof)
     n = jacobian.shape[0]
     torque = np.empty(dof)  # h, then + τ_bias + Jᵀ (f − Λ (M⁻¹ Jᵀ)ᵀ h)
     for k in range(dof):
@@ -111,17 +115,22 @@ def impedance_torque(
     gains: Vector,
     posture: Vector,
     design: Vector,
-    feed_z: float,
-) -> tuple[Vector, float]:
-    """Return eq. 1's joint torques and its spring's vertical force (N) for one step
-    (module doc) from a packed arm ``state`` (:class:`~.state.RobotState`); ``gains`` are
-    K_x's diagonal, the damping ratio and the nullspace stiffness and damping
-    (:meth:`ImpedanceGains.packed`), ``feed_z`` f_d,3 (N). Λ, M⁻¹ Jᵀ, D and D's modes (a
-    warm start for the next design) in ``design`` (:class:`~.damping.TaskInertia`) are
-    refreshed in place when a joint has moved over :data:`~.damping.REDESIGN_RAD`."""
+    surface_z: float,
+    feed_scale: float,
+    law_depth_m: Vector,
+    law_force_n: Vector,
+) -> tuple[Vector, float, float]:
+    """Return eq. 1's joint torques, its spring's vertical force and the feed-forward f_d,3
+    (N) for one step (module doc) from a packed arm ``state`` (:class:`~.state.RobotState`);
+    ``gains`` are K_x's diagonal, the damping ratio and the nullspace stiffness and damping
+    (:meth:`ImpedanceGains.packed`); f_d,3 is eq. 7 for the sampled law, the surface height
+    (m) and the scale θ (0: none; :func:`~.feed_forward.feed_forward_z`). Λ, M⁻¹ Jᵀ, D and
+    D's modes (a warm start for the next design) in ``design``
+    (:class:`~.damping.TaskInertia`) are refreshed in place when a joint has moved over
+    :data:`~.damping.REDESIGN_RAD`."""
     dof = posture.size
-    _, _, position, orientation, twist, _, _, _ = unpack(state, dof)
-    _, _, inertia, damping, modes = design_parts(design, dof)
+    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
+    design_q, mobility_t, inertia, damping, modes = design_parts(design, dof)
     stiffness, damping_ratio = gains[:6], gains[6]
     nullspace_stiffness, nullspace_damping = gains[7], gains[8]
     turn = orientation_error(orientation, target_orientation)
@@ -131,7 +140,9 @@ def impedance_torque(
         error = position[i] - target_position[i] if i < 3 else turn[i - 3]
         spring[i] = -stiffness[i] * error
         velocity_error[i] = twist[i] - target_velocity[i] if i < 3 else twist[i]
-    redesigned, factor, factor_inverse, regular = refresh_task_inertia(state, design, dof)
+    redesigned, factor, factor_inverse, regular = refresh_task_inertia(
+        q, jacobian, mass_matrix, design_q, mobility_t, inertia
+    )
     if redesigned:
         if not regular:
             raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
@@ -144,9 +155,21 @@ def impedance_torque(
             wrench[i] -= damping[i, j] * velocity_error[j]
         for j in range(3):
             wrench[i] += inertia[i, j] * target_acceleration[j]
+    feed_z = feed_forward_z(target_position[2], surface_z, feed_scale, law_depth_m, law_force_n)
     wrench[2] += feed_z
-    torque = task_torque(state, design, wrench, posture, nullspace_stiffness, nullspace_damping)
-    return torque, spring[2]
+    torque = task_torque(
+        q,
+        dq,
+        bias_torque,
+        jacobian,
+        mobility_t,
+        inertia,
+        wrench,
+        posture,
+        nullspace_stiffness,
+        nullspace_damping,
+    )
+    return torque, spring[2], feed_z
 
 
 @dataclass
@@ -162,6 +185,10 @@ class ImpedanceController:
     def __post_init__(self) -> None:
         self._gains = self.gains.packed()
         self._design = TaskInertia(len(self.posture))
+        feed = self.feed_forward
+        # Without a feed-forward the kernel takes θ = 0 and a law it never reads.
+        law = feed.law if feed is not None else TabulatedForce("none", np.zeros(2), np.zeros(2))
+        self._feed = (0.0 if feed is None else feed.surface_z, law.depth_m, law.force_n)
 
     @property
     def name(self) -> str:
@@ -178,10 +205,12 @@ class ImpedanceController:
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
         del dt
-        feed_z = 0.0
-        if self.feed_forward is not None:
-            feed_z = self.feed_forward.force_z(target.position[2], state)
-        torque, spring_z = impedance_torque(
+        feed, scale = self.feed_forward, 0.0
+        if feed is not None:
+            feed.update(state)
+            scale = feed.scale
+        surface_z, law_depth_m, law_force_n = self._feed
+        torque, spring_z, feed_z = impedance_torque(
             state.packed,
             target.position,
             target.orientation,
@@ -190,6 +219,9 @@ class ImpedanceController:
             self._gains,
             self.posture,
             self._design.workspace,
-            feed_z,
+            surface_z,
+            scale,
+            law_depth_m,
+            law_force_n,
         )
         return ControlOutput(torque, feed_z, spring_z)

@@ -93,8 +93,8 @@ def state_space_torque(
     has moved over :data:`~.damping.REDESIGN_RAD` (``design``, a
     :class:`~.damping.TaskInertia` workspace)."""
     dof = posture.size
-    _, _, position, orientation, twist, _, _, _ = unpack(state, dof)
-    _, _, inertia, _, _ = design_parts(design, dof)
+    q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
+    design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
     w = bandwidth
     turn = orientation_error(orientation, target_orientation)
     acceleration = np.empty(6)
@@ -104,10 +104,21 @@ def state_space_torque(
         acceleration[i] = 3 * w * w * error + w**3 * integral[i] - 3 * w * twist[i]
         if i < 3:
             acceleration[i] += target_acceleration[i] + 3 * w * target_velocity[i]
-    refresh_task_inertia(state, design, dof)
+    refresh_task_inertia(q, jacobian, mass_matrix, design_q, mobility_t, inertia)
     wrench = np.zeros(6)
     for i in range(6):
         for j in range(6):
             wrench[i] += inertia[i, j] * acceleration[j]
-    torque = task_torque(state, design, wrench, posture, nullspace_stiffness, nullspace_damping)
+    torque = task_torque(
+        q,
+        dq,
+        bias_torque,
+        jacobian,
+        mobility_t,
+        inertia,
+        wrench,
+        posture,
+        nullspace_stiffness,
+        nullspace_damping,
+    )
     return torque, wrench[2]
