@@ -85,3 +85,8 @@ def read_static(path: Path, component: str) -> dict[str, list]:
         if component in batch.schema.names:
             read[chunk.entity_path] = batch.column(component).to_pylist()[-1]
     return read
+
+
+def recording_ids(path: Path) -> list[tuple[str, str]]:
+    """Return the (application id, recording id) of every recording in a file."""
+    return [(r.application_id, r.recording_id) for r in RrdReader(str(path)).recordings()]

@@ -1,0 +1,132 @@
+"""The recording of a deployment, read back: URDF models on a transform tree animated at
+30 Hz of simulated time, the step timeline, per-station series, a mast-camera view per
+site, stations as built from the moment they are done, a unique recording id per run."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from action_templates.execution.events import CameraView, Motion, RunDone
+from action_templates.execution.network import MAST_VIEW_PX, deploy_network
+from action_templates.network.layout import load_layout
+from action_templates.paths import WORLDS_DIR
+from action_templates.planning.planner import plan_network
+from action_templates.recording.readback import (
+    entity_paths,
+    read_columns,
+    read_series,
+    read_static,
+    recording_ids,
+)
+from action_templates.recording.rerun_recorder import APPLICATION, RerunRecorder
+from action_templates.sim.motion import TAPE_RATE_HZ
+from action_templates.templates.registry import load_registry
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """Deploy the Apollo line's first receiver on a small flat terrain, recorded; return
+    the run, the recording, and every event the run emitted."""
+    folder = tmp_path_factory.mktemp("recording")
+    data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
+    data["receivers"] = data["receivers"][:1]
+    data["world"]["terrain"].update({"size_m": [20, 10], "rocks": 0, "craters": 0})
+    layout_path = folder / "one.yaml"
+    layout_path.write_text(yaml.safe_dump(data, sort_keys=False))
+    layout = load_layout(layout_path)
+    registry = load_registry()
+    events: list = []
+    path = folder / "recording.rrd"
+    with RerunRecorder(path, layout.name, layout.seed) as recorder:
+        run = deploy_network(
+            plan_network(layout, registry), registry, None, [recorder, events.append]
+        )
+    return run, path, events
+
+
+def test_the_robots_are_their_urdf_models(recorded):
+    _, path, _ = recorded
+    paths = entity_paths(path)
+    for link in range(8):  # the iiwa's base and its seven links
+        assert f"/world/arm/visual_geometries/lbr_iiwa_link_{link}/visual_0" in paths
+    for joint in range(1, 8):
+        assert f"/world/arm/joints/lbr_iiwa_joint_{joint}" in paths
+    for link in ("chassis", "mast_camera", "rack_left"):
+        assert f"/world/rover/visual_geometries/{link}/visual_0" in paths
+    for link in ("housing", "spike"):
+        assert f"/world/geophones/g1/visual_geometries/{link}/visual_0" in paths
+    assert not any("collision_geometries" in p for p in paths)
+
+
+def test_the_motion_is_sampled_at_30_hz_of_sim_time_on_both_timelines(recorded):
+    run, path, events = recorded
+    end_s = next(e.time_s for e in events if isinstance(e, RunDone))
+    joint = read_columns(path, "Transform3D:quaternion")["/world/arm/joints/lbr_iiwa_joint_2"]
+    times = joint["time_s"]
+    assert abs(len(times) - (math.floor(end_s * TAPE_RATE_HZ) + 1)) <= 1
+    assert np.median(np.diff(times)) == pytest.approx(1 / TAPE_RATE_HZ, abs=1.5e-3)
+    # The step timeline numbers the steps from 1; every step that ran has its samples.
+    steps = joint["step"]
+    assert np.all(np.diff(steps) >= 0)
+    assert set(steps) >= {r.index + 1 for r in run.steps if r.sim_time_s > 0.1}
+    angles = {tuple(q) for q in joint["values"]}
+    assert len(angles) > 100  # the joint really moves
+    motions = [e for e in events if isinstance(e, Motion)]
+    assert sum(len(e.samples_s) for e in motions) == len(times)
+
+
+def test_the_spike_is_seen_going_in(recorded):
+    run, path, _ = recorded
+    station = run.stations["G1"]
+    insert = next(r for r in run.steps if r.template == "insert")
+    pose = read_columns(path, "Transform3D:translation")["/world/geophones/g1/pose"]
+    z = np.array(
+        [v[2] for v, s in zip(pose["values"], pose["step"], strict=True) if s == insert.index + 1]
+    )
+    assert len(z) >= insert.sim_time_s * TAPE_RATE_HZ - 1
+    assert z[0] - z[-1] == pytest.approx(station.true_depth_m, abs=0.003)
+
+
+def test_each_station_has_its_own_series_tilt_and_camera_view(recorded):
+    run, path, events = recorded
+    series = read_series(path)
+    depth = series["/insertion/G1/depth/measured"][1]
+    assert abs(depth.max() - run.stations["G1"].depth_m) < 0.003
+    assert "/insertion/G1/force/soil" in series and "/tilt/G1/imu_deg" in series
+    assert not any(p.startswith("/insertion/depth") for p in series)
+    views = [e for e in events if isinstance(e, CameraView)]
+    assert [v.station for v in views] == ["G1"]  # one per site
+    assert views[0].image.shape == (MAST_VIEW_PX[1], MAST_VIEW_PX[0], 3)
+    assert views[0].image.min() < 200  # something other than the white sky is in view
+    images = read_columns(path, "EncodedImage:media_type")
+    assert list(images) == ["/camera/G1"] and len(images["/camera/G1"]["time_s"]) == 1
+    drive = next(r for r in run.steps if r.template == "drive_to")
+    assert images["/camera/G1"]["step"][0] == drive.index + 1
+
+
+def test_a_station_appears_as_built_only_once_it_is_done(recorded):
+    run, path, _ = recorded
+    station = run.stations["G1"]
+    for entity in ("/world/as_built/G1", "/world/source_receiver/G1"):
+        component = "Points3D:positions" if "as_built" in entity else "LineStrips3D:strips"
+        rows = read_columns(path, component)[entity]
+        assert rows["time_s"].tolist() == pytest.approx([station.deployed_s], abs=1e-6)
+    static = read_static(path, "Points3D:positions")
+    assert "/world/planned" in static and not any("as_built" in p for p in static)
+
+
+def test_two_seeds_make_two_recordings_of_one_application(tmp_path: Path):
+    ids = []
+    for seed in (1, 2):
+        path = tmp_path / f"seed{seed}.rrd"
+        with RerunRecorder(path, "apollo14-ase", seed) as recorder:
+            recorder(RunDone(0.0, True))
+        ids += recording_ids(path)
+    (app1, id1), (app2, id2) = ids
+    assert app1 == app2 == APPLICATION
+    assert id1 != id2 and id1.startswith("apollo14-ase-seed1-") and "-seed2-" in id2
