@@ -78,3 +78,47 @@ def test_trapezoidal_move_keeps_the_average_speed_and_is_smooth():
     assert np.all(np.abs(np.diff(v)) < 1e-4)  # no step in speed
     with pytest.raises(ValueError):
         TrapezoidalMove(0.01, 0.038, 0.2)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1, 1), min_size=8, max_size=8))
+def test_orientation_error_and_quaternions_match_scipy(numbers):
+    from scipy.spatial.transform import Rotation
+
+    from action_templates.control.geometry import matrix_to_quat
+
+    current, desired = np.array(numbers[:4]), np.array(numbers[4:])
+    if min(np.linalg.norm(current), np.linalg.norm(desired)) < 0.1:
+        return
+    current, desired = current / np.linalg.norm(current), desired / np.linalg.norm(desired)
+    # Independently: the rotation from the desired frame to the current one, as a rotation
+    # vector in the world frame, for a mutual rotation under 180° (the short way round).
+    relative = Rotation.from_quat(current) * Rotation.from_quat(desired).inv()
+    angle = np.linalg.norm(relative.as_rotvec())
+    error = orientation_error(current, desired)
+    # 2 R_d ε = 2 sin(θ/2) · axis: the rotation vector's direction, its length 2 sin(θ/2).
+    expected = relative.as_rotvec() / max(angle, 1e-12) * 2 * np.sin(angle / 2)
+    np.testing.assert_allclose(error, expected, atol=1e-9)
+    turned = matrix_to_quat(Rotation.from_quat(current).as_matrix())
+    # The same rotation (q or −q), the sign with w ≥ 0.
+    same = min(np.abs(turned - current).max(), np.abs(turned + current).max())
+    assert same < 1e-9 and turned[3] >= 0.0
+
+
+def test_feed_forward_is_eq7_of_the_sampled_law():
+    from action_templates.control.feed_forward import feed_forward_z
+    from action_templates.soil.tabulated import TabulatedForce
+
+    c1, c2 = 12_000.0, 150.0  # N/m², N/m: F = (C1 d + C2) d, eq. 7
+    depth = np.linspace(0.0, 0.1, 2001)
+    law = TabulatedForce("hand", depth, (c1 * depth + c2) * depth)
+    surface = 0.25
+    for d in (0.01, 0.037, 0.09):
+        by_hand = -(c1 * d + c2) * d
+        got = feed_forward_z(surface - d, surface, 1.0, law.depth_m, law.force_n)
+        assert got == pytest.approx(by_hand, rel=1e-5)
+        assert feed_forward_z(surface - d, surface, 0.4, law.depth_m, law.force_n) == (
+            pytest.approx(0.4 * by_hand, rel=1e-5)
+        )
+    assert feed_forward_z(surface + 0.01, surface, 1.0, law.depth_m, law.force_n) == 0.0
+    assert feed_forward_z(surface - 0.05, surface, 0.0, law.depth_m, law.force_n) == 0.0
