@@ -127,6 +127,31 @@ def test_heights_are_bilinear_between_pixel_centres(tmp_path):
     )
 
 
+def test_a_pixel_is_point_geotiff_has_its_values_at_its_tie_points(tmp_path):
+    # Written with GTIFF_POINT_GEO_IGNORE, the tie point (988, 2006.75) is stored as it is
+    # with PixelIsPoint: the centre of pixel (0, 0), not its corner.
+    rng = np.random.default_rng(7)
+    heights = rng.uniform(-1.0, 1.0, (SMALL["rows"], SMALL["columns"]))
+    transform = from_origin(SMALL["left"], SMALL["top"], SMALL["dx"], SMALL["dy"])
+    with rasterio.Env(GTIFF_POINT_GEO_IGNORE=True):
+        path = write_dem(tmp_path / "point.tif", heights, transform)
+        with rasterio.open(path, "r+") as dataset:
+            dataset.update_tags(AREA_OR_POINT="Point")
+    origin = [SMALL["left"], SMALL["top"]]  # the layout's (0, 0) at the tie point
+    stations = {
+        "lander": {"position": [6, -4]},
+        "sources": [{"name": "thumper_start", "position": [6, -4]}],
+        "receivers": [{"name": "G1", "position": [12, -6]}],
+    }
+    terrain = {"dem": path.name, "origin": origin}
+    layout = load_layout(write_layout(tmp_path, terrain, **stations))
+    surface = Terrain(layout.terrain, layout.seed)
+    assert layout.terrain.grid.x[0] == pytest.approx(0.0)
+    assert layout.terrain.grid.y[-1] == pytest.approx(0.0)
+    assert surface.height_at(0.0, 0.0) == pytest.approx(heights[0, 0], abs=READ_TOLERANCE_M)
+    assert surface.height_at(2.0, -1.5) == pytest.approx(heights[1, 1], abs=READ_TOLERANCE_M)
+
+
 def test_the_origin_field_puts_the_layouts_zero_on_that_map_point(tmp_path):
     path, _ = small_dem(tmp_path)
     origin = [1003.0, 1998.5]  # 3 m east and 1.5 m south of the raster's centre
@@ -264,6 +289,12 @@ def _dem_variant(folder: Path, kind: str) -> str:
         write_dem(folder / "d.tif", heights, transform @ Affine.rotation(10.0))
     elif kind == "two bands":
         write_dem(folder / "d.tif", np.stack([heights, heights]), transform)
+    elif kind == "heights in feet":
+        write_dem(folder / "d.tif", heights, transform)
+        with rasterio.open(folder / "d.tif", "r+") as dataset:
+            dataset.set_band_unit(1, "ft")
+    elif kind == "one column":
+        write_dem(folder / "d.tif", heights[:, :1], transform)
     elif kind == "nodata":
         heights[4, 6] = -9999.0
         write_dem(folder / "d.tif", heights, transform, nodata=-9999.0)
@@ -285,6 +316,8 @@ def _dem_variant(folder: Path, kind: str) -> str:
         ("feet", "not the metre"),
         ("rotated", "rotated, sheared or not north-up"),
         ("two bands", "one band of heights"),
+        ("heights in feet", "its heights are in 'ft', not metres"),
+        ("one column", "2 × 2 pixels at least; it has 1 × 9"),
         ("nodata", "1 of the 108 pixels the terrain uses have no data"),
         ("nan", "have no data"),
         ("text", "d.tif is not a GeoTIFF"),
@@ -307,6 +340,16 @@ def test_nodata_outside_the_area_is_no_obstacle(tmp_path, capsys):
     layout = load_layout(write_layout(tmp_path, inside, **stations))
     assert np.isfinite(layout.terrain.grid.heights).all()
     assert layout.terrain.grid.x[-1] == pytest.approx(-1.0)
+
+
+def test_the_cells_limit_applies_to_the_dems_area(tmp_path, capsys, monkeypatch):
+    path, _ = small_dem(tmp_path)
+    layout = write_layout(tmp_path, {"dem": path.name}, **SMALL_STATIONS)
+    # The estimate is the larger grid: the route's 1 m grid over 22 × 12 m, 23 × 13 = 299.
+    monkeypatch.setenv("ACTION_TEMPLATES_LIMITS", "cells=298")
+    _refused(capsys, layout, "world.terrain.dem", "asks for 299 cells, more than the limit 298")
+    monkeypatch.setenv("ACTION_TEMPLATES_LIMITS", "cells=299")
+    assert load_layout(layout).terrain.grid.heights.shape == (12, 9)
 
 
 def test_a_dem_without_rasterio_says_how_to_install_it(tmp_path, capsys, monkeypatch):

@@ -5,11 +5,12 @@ is given must say metres; GDAL's band scale and offset are applied), in a *proje
 whose unit is the metre. A geographic CRS (degrees), a file without a CRS, a rotated or
 sheared geotransform and a south-up raster are refused; pixels need not be square.
 
-A value is the height at its pixel's centre: GDAL's geotransform maps the corner of pixel
-(row, col) to ``(c + a·col, f + e·row)``, so the centre is half a pixel further (GDAL Raster
-Data Model; GDAL moves a PixelIsPoint GeoTIFF's transform by half a pixel on reading, so the
-same holds for it). Between centres the height is bilinear; outside the outermost centres
-it is not defined, and an area reaching there is refused.
+A value is the height at its pixel's centre: GDAL's geotransform maps the upper-left corner
+of pixel (row, col) to ``(c + a·col, f + e·row)``, so the centre is half a pixel further
+(GDAL, Geotransform Tutorial). A GeoTIFF tagged PixelIsPoint has its tie point at a pixel's
+centre; GDAL shifts its transform by half a pixel on reading (unless GTIFF_POINT_GEO_IGNORE
+is set), so the same holds for it. Between centres the height is bilinear; outside the
+outermost centres it is not defined, and an area reaching there is refused.
 
 The layout's frame is the DEM's map frame shifted: local (x, y) = (easting − E₀,
 northing − N₀), x along the map's easting axis and y along its northing axis, where
