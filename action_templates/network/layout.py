@@ -49,7 +49,15 @@ from ..model.logic import Fact, LogicError, parse_fact, parse_literal
 from ..soil.parameters import GRAVITY_M_S2, Soil, load_soil, resolve_soil, shipped_soil_names
 from ..survey.refraction import TwoLayer
 from ..survey.waveforms import ShotSettings
-from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
+from ..yamlio import (
+    Document,
+    brief,
+    check_path_text,
+    field_name,
+    load_document,
+    load_schema,
+    validate,
+)
 from .dem import AreaError, DemError, HeightGrid, open_dem
 
 XY = tuple[float, float]
@@ -386,7 +394,8 @@ NOT_WITH_DEM = {
 }
 #: The columns of a rock map: map coordinates in the DEM's CRS and the radius, m.
 ROCK_MAP_COLUMNS = ("easting_m", "northing_m", "radius_m")
-ROCK_MAX_RADIUS_M = 100.0  # as the schema's rock
+#: The largest radius of a rock, m: the schema's, for a rock map's rocks too.
+ROCK_MAX_RADIUS_M = load_schema("layout")["$defs"]["rock"]["properties"]["radius_m"]["maximum"]
 
 
 def _terrain(doc: Document, points: list[XY], receivers: int) -> TerrainSpec:
