@@ -358,6 +358,8 @@ def test_a_dem_without_rasterio_says_how_to_install_it(tmp_path, capsys, monkeyp
     (tmp_path / "synthetic_site_dem.tif").write_bytes(SHIPPED_DEM.read_bytes())
     message = "needs rasterio: pip install 'action-templates[terrain]'"
     _refused(capsys, path, "world.terrain.dem", message)
+    # A generated terrain needs no rasterio.
+    assert load_layout(WORLDS_DIR / "apollo14_ase.yaml").terrain.grid is None
 
 
 @pytest.mark.parametrize(
