@@ -1,0 +1,83 @@
+"""A wheel holds the shipped data, and a fresh venv with it installed (not editable) runs the
+README's main job from a folder outside the checkout."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from action_templates.paths import PACKAGE_DIR, PROJECT_ROOT, shipped_folder
+
+DATA = ("soils", "templates", "worlds")
+
+
+def _source_copy(target: Path) -> Path:
+    """Copy what a build reads (the package with its data links, the data folders, the
+    metadata) so that the build leaves nothing in the checkout."""
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    shutil.copytree(PACKAGE_DIR, target / "action_templates", symlinks=True, ignore=ignore)
+    for name in DATA:
+        shutil.copytree(PROJECT_ROOT / name, target / name, ignore=ignore)
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(PROJECT_ROOT / name, target / name)
+    return target
+
+
+def _run(command: list[str], cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess:
+    proc = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, check=False)
+    assert proc.returncode == 0, f"{command}: exit {proc.returncode}\n{proc.stdout}{proc.stderr}"
+    return proc
+
+
+def test_the_checkouts_data_links_resolve_to_the_top_level_folders():
+    for name in DATA:
+        assert (PACKAGE_DIR / "data" / name).is_symlink()
+        assert shipped_folder(name) == (PROJECT_ROOT / name).resolve()
+
+
+@pytest.mark.slow  # about 40 s alone, a minute on a busy machine (a fresh numba cache)
+def test_a_wheel_installed_in_a_fresh_venv_deploys_a_shipped_layout(tmp_path: Path):
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    source = _source_copy(tmp_path / "source")
+    wheels = tmp_path / "wheels"
+    pip = [sys.executable, "-m", "pip"]
+    _run([*pip, "wheel", ".", "--no-deps", "--no-build-isolation", "-w", str(wheels)], source, env)
+    (wheel,) = wheels.glob("action_templates-*.whl")
+    with zipfile.ZipFile(wheel) as archive:
+        names = set(archive.namelist())
+        for member in archive.infolist():  # regular files, not links to a checkout
+            assert (member.external_attr >> 28) != 0o12, member.filename
+    for name in DATA:
+        shipped = sorted(p for p in (PROJECT_ROOT / name).rglob("*") if p.is_file())
+        for path in shipped:
+            inside = f"action_templates/data/{name}/{path.relative_to(PROJECT_ROOT / name)}"
+            assert inside in names, inside
+
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], tmp_path, env)
+    python = venv / "bin" / "python"
+    _run([str(python), "-m", "pip", "install", "--no-deps", "--no-build-isolation", str(wheel)],
+         tmp_path, env)  # fmt: skip
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    where = _run(
+        [str(python), "-c", "import action_templates.paths as p; print(p.WORLDS_DIR)"],
+        elsewhere,
+        env,
+    )
+    worlds = Path(where.stdout.strip())
+    assert worlds.is_relative_to(venv), worlds  # the installed package's, not the checkout's
+    layout = worlds / "apollo14_ase.yaml"
+    _run([str(venv / "bin" / "action-templates"), "deploy-network", str(layout), "--out", "out"],
+         elsewhere, env)  # fmt: skip
+    report = json.loads((elsewhere / "out" / "report.json").read_text())
+    assert report["ok"] is True
+    assert len(report["stations"]) == 3
+    assert (elsewhere / "out" / "map.png").stat().st_size > 0
