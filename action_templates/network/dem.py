@@ -1,4 +1,5 @@
-"""A digital elevation model (DEM) in a GeoTIFF, read with rasterio, as a grid of heights.
+"""A digital elevation model (DEM) in a GeoTIFF, read with rasterio, as a grid of heights
+(not the discrete element method of :mod:`action_templates.soil.dem`).
 
 The file is any GeoTIFF whose first and only band holds heights in metres (a band unit that
 is given must say metres; GDAL's band scale and offset are applied), in a *projected* CRS
