@@ -19,5 +19,6 @@ receivers:
 tolerances: {distance_m: 0.10, tilt_deg: 7.0, max_slope_deg: 15}
 controller: impedance_ff
 # The map point of (0, 0), easting -529 800 m and northing -110 500 m, in latitude and
-# longitude on the IAU 2015 sphere (not read from the DEM: given here).
-origin: {lat_deg: -3.64406, lon_deg: -17.47168, elevation_m: -1900, body: moon}
+# longitude on the IAU 2015 sphere (not read from the DEM: given here). Heights are the
+# DEM's own, so the StationXML elevation (elevation_m + z) needs elevation_m 0.
+origin: {lat_deg: -3.64406, lon_deg: -17.47168, elevation_m: 0, body: moon}
