@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from action_templates import paths
 from action_templates.paths import PACKAGE_DIR, PROJECT_ROOT, shipped_folder
 
 DATA = ("soils", "templates", "worlds")
@@ -40,6 +41,18 @@ def test_the_checkouts_data_links_resolve_to_the_top_level_folders():
     for name in DATA:
         assert (PACKAGE_DIR / "data" / name).is_symlink()
         assert shipped_folder(name) == (PROJECT_ROOT / name).resolve()
+
+
+def test_a_checkout_without_links_uses_its_top_level_folders(tmp_path: Path, monkeypatch):
+    package = tmp_path / "action_templates"
+    (package / "data").mkdir(parents=True)
+    (package / "data" / "soils").write_text("../../soils")  # a link checked out as a file
+    (package / "data" / "worlds").symlink_to("../../worlds")
+    (tmp_path / "worlds").mkdir()
+    monkeypatch.setattr(paths, "PACKAGE_DIR", package)
+    monkeypatch.setattr(paths, "PROJECT_ROOT", tmp_path)
+    assert shipped_folder("soils") == tmp_path / "soils"
+    assert shipped_folder("worlds") == (tmp_path / "worlds").resolve()
 
 
 @pytest.mark.slow  # about 40 s alone, a minute on a busy machine (a fresh numba cache)
