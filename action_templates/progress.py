@@ -1,4 +1,11 @@
-"""A small progress display for long runs, written to stderr."""
+"""Progress with an estimate of the time left, written to stderr.
+
+On a terminal one line is rewritten in place (``\\r``) and ended by the phase ``done``
+or ``stopped``; elsewhere (a pipe, a log file) a plain line is written when the phase
+changes and every 10 %. Quiet, nothing is written. The time left is the wall time so far
+scaled by the fraction still to do, ``elapsed × (1 − f) / f``, from the steps, stations,
+trials or insertions done so far.
+"""
 
 from __future__ import annotations
 
@@ -6,33 +13,114 @@ import sys
 import time
 from typing import TextIO
 
+from .execution.events import Event, RunDone, StationDone, StepFinished, StepStarted
+
+#: The phases that end the display: the work is done, or it stopped short.
+FINAL_PHASES = ("done", "stopped")
+
+
+def duration_text(seconds: float) -> str:
+    """Return a wall time, s, as ``42 s``, ``3 min 05 s`` or ``1 h 02 min``."""
+    seconds = max(0.0, seconds)
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    if seconds < 3600:
+        return f"{int(seconds // 60)} min {int(seconds % 60):02d} s"
+    return f"{int(seconds // 3600)} h {int(seconds % 3600 // 60):02d} min"
+
 
 class ProgressBar:
-    """Show ``phase [#####-----]  42%`` on a terminal, or a line every 10 % elsewhere."""
+    """Show ``label phase [#####-----]  42%  12 s, 16 s left  note`` on stderr."""
 
-    def __init__(self, label: str, stream: TextIO | None = None, width: int = 30) -> None:
+    def __init__(
+        self,
+        label: str,
+        stream: TextIO | None = None,
+        width: int = 30,
+        quiet: bool = False,
+    ) -> None:
         self.label = label
         self.stream = stream or sys.stderr
         self.width = width
+        self.quiet = quiet
         self.started = time.monotonic()
-        self._last_line: tuple[str, int] | None = None
+        self._last: tuple[str, int, str] | None = None
+        self._drawn = 0  # characters of the line now on a terminal
         self._tty = self.stream.isatty()
 
-    def __call__(self, phase: str, fraction: float) -> None:
-        """Report that ``phase`` is ``fraction`` (0-1) done."""
-        percent = int(100 * min(1.0, max(0.0, fraction)))
-        step = percent if self._tty else percent // 10 * 10
-        if self._last_line == (phase, step):
+    def __call__(self, phase: str, fraction: float, note: str = "") -> None:
+        """Report that ``phase`` is ``fraction`` (0-1) of the whole done; ``note`` says what
+        runs now (shown on a terminal)."""
+        if self.quiet:
             return
-        self._last_line = (phase, step)
+        fraction = min(1.0, max(0.0, fraction))
+        percent = int(100 * fraction)
+        key = (phase, percent, note) if self._tty else (phase, percent // 10, "")
+        if self._last == key:
+            return
+        self._last = key
         filled = self.width * percent // 100
         bar = "#" * filled + "-" * (self.width - filled)
         elapsed = time.monotonic() - self.started
-        text = f"{self.label} {phase:<8} [{bar}] {percent:3d}%  {elapsed:6.1f} s"
+        if phase in FINAL_PHASES:
+            left = phase
+        elif fraction > 0:
+            left = f"{duration_text(elapsed * (1 - fraction) / fraction)} left"
+        else:
+            left = "time left unknown"
+        text = f"{self.label} {phase:<8} [{bar}] {percent:3d}%  {duration_text(elapsed)}, {left}"
         if self._tty:
-            self.stream.write("\r" + text)
-            if phase == "done":
+            text += f"  {note}" if note else ""
+            self.stream.write("\r" + text.ljust(self._drawn))
+            self._drawn = len(text)
+            if phase in FINAL_PHASES:
                 self.stream.write("\n")
+                self._drawn = 0
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
+
+    def clear(self) -> None:
+        """Blank the line on a terminal, so that other output starts on a clean line (the
+        next report draws it again)."""
+        if self._tty and self._drawn:
+            self.stream.write("\r" + " " * self._drawn + "\r")
+            self.stream.flush()
+            self._drawn = 0
+            self._last = None
+
+
+class DeploymentProgress:
+    """An observer of a deployment's events: the step running, the steps and stations done,
+    the time left from the steps done."""
+
+    def __init__(self, bar: ProgressBar, steps: int, stations: int) -> None:
+        self.bar = bar
+        self.steps = steps
+        self.stations = stations
+        self._done_steps = 0
+        self._done_stations = 0
+
+    def _fraction(self) -> float:
+        """Return the fraction of the planned steps done (a replanned station adds steps
+        beyond the plan's: it stays short of 1)."""
+        return min(self._done_steps / max(self.steps, 1), 0.99)
+
+    def _show(self, note: str) -> None:
+        phase = f"station {min(self._done_stations + 1, self.stations)}/{self.stations}"
+        self.bar(phase, self._fraction(), note)
+
+    def __call__(self, event: Event) -> None:
+        """Redraw on a step's start, a station's end and the run's end (``stopped`` where
+        the steps done left it, for a run a fault or a signal ended)."""
+        if isinstance(event, StepStarted):
+            self._show(f"step {event.index + 1}: {event.action}")
+        elif isinstance(event, StepFinished):
+            self._done_steps += 1
+        elif isinstance(event, StationDone):
+            self._done_stations += 1
+            self._show(f"{self._done_stations} of {self.stations} stations done")
+        elif isinstance(event, RunDone) and event.error:
+            self.bar("stopped", self._fraction())
+        elif isinstance(event, RunDone):
+            self.bar("done", 1.0)

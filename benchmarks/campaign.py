@@ -3,7 +3,7 @@ worker processes and of a Dask LocalCluster with two single-threaded workers.
 
     python benchmarks/campaign.py [--trials N] [--soil clay_particles]
 
-The trials are a campaign's (``campaign --insertion SOIL --vary soil.c1=30% --vary
+The trials are a campaign's (``campaign --soil SOIL --vary soil.c1=30% --vary
 soil.c2=30%``, impedance_ff, 90 mm): the same trials every time, through the same runner
 and executors the CLI uses. Trials per CPU-second are taken in this process, one after
 another (``time.process_time``); the pools are timed by the wall clock from submitting the

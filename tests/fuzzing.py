@@ -402,7 +402,7 @@ def command(family: str, path: Path) -> list[str]:
         return ["plan", str(path)]
     if family == "template":
         return ["templates", "validate", str(path)]
-    return ["soil", "predict", str(path)]
+    return ["soil", "predict", "--soil", str(path)]
 
 
 @dataclass(frozen=True)

@@ -77,15 +77,14 @@ def test_an_interrupted_campaign_resumes(tmp_path: Path):
 
 def test_campaign_cli(tmp_path: Path, capsys):
     assert (
-        main(["campaign", "--insertion", "clay_particles", "--trials", "1", "--vary", "soil.c9=1"])
-        == 2
+        main(["campaign", "--soil", "clay_particles", "--trials", "1", "--vary", "soil.c9=1"]) == 2
     )
     assert "unknown key 'soil.c9'" in capsys.readouterr().err
     out = tmp_path / "c"
     code = main(
         [
             "campaign",
-            "--insertion",
+            "--soil",
             "martian_simulant",
             "--trials",
             "2",
@@ -111,7 +110,7 @@ def test_campaign_cli(tmp_path: Path, capsys):
     ],
 )
 def test_a_variation_the_truth_would_not_feel_is_refused(capsys, soil, key):
-    assert main(["campaign", "--insertion", soil, "--trials", "1", "--vary", key]) == 2
+    assert main(["campaign", "--soil", soil, "--trials", "1", "--vary", key]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and key.split("=")[0] in err and "does not reach" in err
 
@@ -119,9 +118,9 @@ def test_a_variation_the_truth_would_not_feel_is_refused(capsys, soil, key):
 @pytest.mark.parametrize(
     ("args", "field"),
     [
-        (["--insertion", "clay_particles", "--seed", "-1"], "seed"),
-        (["--insertion", "clay_particles", "--pass-mm", "nan"], "depth_mm"),
-        (["--insertion", "lunar_regolith", "--vary", "soil.friction_angle_deg=±50"], "vary"),
+        (["--soil", "clay_particles", "--seed", "-1"], "seed"),
+        (["--soil", "clay_particles", "--pass-mm", "nan"], "depth_mm"),
+        (["--soil", "lunar_regolith", "--vary", "soil.friction_angle_deg=±50"], "vary"),
     ],
 )
 def test_campaign_arguments_that_cannot_run_are_refused(capsys, args, field):
@@ -134,11 +133,11 @@ def test_a_campaign_over_the_trial_limit_is_refused_before_any_trial(capsys, mon
     """The trials counted over controllers and depths: 3 × 2 × 2 = 12 over a limit of 10."""
     monkeypatch.setenv("ACTION_TEMPLATES_LIMITS", "trials=10")
     args = ["--controllers", "impedance", "impedance_ff", "--depth-mm", "70", "90"]
-    assert main(["campaign", "--insertion", "clay_particles", "--trials", "3", *args]) == 2
+    assert main(["campaign", "--soil", "clay_particles", "--trials", "3", *args]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and ": trials: asks for 12 trials" in err
     monkeypatch.setenv("ACTION_TEMPLATES_LIMITS", "workers=4")
-    assert main(["campaign", "--insertion", "clay_particles", "--trials", "1", "--workers", "5"])
+    assert main(["campaign", "--soil", "clay_particles", "--trials", "1", "--workers", "5"])
     assert ": workers: asks for 5 workers" in capsys.readouterr().err
 
 

@@ -45,7 +45,7 @@ def _rows(folder: Path) -> list[dict[str, str]]:
 
 
 def _campaign(soil: str, trials: int = 2) -> list[str]:
-    return ["campaign", "--insertion", soil, "--trials", str(trials), "--vary", "soil.c1=20%"]
+    return ["campaign", "--soil", soil, "--trials", str(trials), "--vary", "soil.c1=20%"]
 
 
 def test_two_soils_into_one_folder(tmp_path: Path, monkeypatch, capsys):
@@ -259,8 +259,10 @@ def test_a_stopped_campaign_keeps_its_rows_leaves_no_workers_and_resumes(
         name = signal.Signals(signum).name
         assert last == (
             f"interrupted by {name} with {kept} of {TRIALS} trials kept in {path}; "
-            "the same command resumes"
+            "the same command with --resume continues"
         )
-    assert main([*args, "--workers", "2"]) == 0  # the same command finishes the campaign
+    assert main([*args, "--workers", "1"]) == 2  # not empty: refused without --resume
+    assert "--out: is not empty: choose another folder, or --resume" in capsys.readouterr().err
+    assert main([*args, "--workers", "2", "--resume"]) == 0  # the same command finishes it
     assert sorted(int(r["trial"]) for r in _rows(tmp_path / "c")) == list(range(TRIALS))
     assert f"| impedance_ff, 90 mm | {TRIALS} |" in capsys.readouterr().out

@@ -15,8 +15,8 @@ from action_templates.soil.empirical import stiffness_force
 
 
 def test_predict_writes_csv_and_plot_for_every_shipped_soil(tmp_path: Path, capsys):
-    out_csv, out_png = tmp_path / "f.csv", tmp_path / "f.png"
-    code = main(["soil", "predict", "--csv", str(out_csv), "--plot", str(out_png)])
+    out_csv, out_png = tmp_path / "forces.csv", tmp_path / "forces.png"
+    code = main(["soil", "predict", "--out", str(tmp_path)])
     assert code == 0
     table = capsys.readouterr().out
     for name in ("basalt_rocks", "clay_particles", "martian_simulant", "lunar_regolith"):
@@ -29,16 +29,33 @@ def test_predict_writes_csv_and_plot_for_every_shipped_soil(tmp_path: Path, caps
 
 def test_predict_compares_models_and_rejects_a_missing_fit(capsys):
     assert (
-        main(["soil", "predict", "martian_simulant", "--model", "feme", "--model", "empirical"])
+        main(
+            [
+                "soil",
+                "predict",
+                "--soil",
+                "martian_simulant",
+                "--model",
+                "feme",
+                "--model",
+                "empirical",
+            ]
+        )
         == 0
     )
     out = capsys.readouterr().out
     assert "feme" in out and "empirical" in out
-    assert main(["soil", "predict", "lunar_regolith", "--model", "empirical"]) == 2
+    assert main(["soil", "predict", "--soil", "lunar_regolith", "--model", "empirical"]) == 2
     assert "empirical: the soil has no C1, C2" in capsys.readouterr().err
     # Among several soils, one without the model is skipped and said so.
     assert (
-        main(["soil", "predict", "lunar_regolith", "clay_particles", "--model", "empirical"]) == 0
+        main(
+            [
+                *("soil", "predict", "--soil", "lunar_regolith", "--soil", "clay_particles"),
+                *("--model", "empirical"),
+            ]
+        )
+        == 0
     )
     captured = capsys.readouterr()
     assert "skipped lunar_regolith with empirical" in captured.err
@@ -60,12 +77,13 @@ def test_fit_prints_a_block_that_pastes_into_a_soil_file(tmp_path: Path, capsys)
     data.write_text(
         "depth_m,force_n\n" + "".join(f"{d},{f}\n" for d, f in zip(depth, force, strict=True))
     )
-    assert main(["soil", "fit", str(data), "--plot", str(tmp_path / "fit.png")]) == 0
+    assert main(["soil", "fit", str(data), "--out", str(tmp_path / "fit")]) == 0
     out = capsys.readouterr().out
     block = yaml.safe_load(out[out.index("empirical:") :])
     assert block["empirical"]["c1_n_m2"] == pytest.approx(300.0, rel=0.05)
     assert block["empirical"]["c2_n_m"] == pytest.approx(15.0, rel=0.05)
-    assert (tmp_path / "fit.png").is_file()
+    assert (tmp_path / "fit" / "fit.png").is_file()
+    assert yaml.safe_load((tmp_path / "fit" / "empirical.yaml").read_text()) == block
 
 
 def test_fit_reports_a_bad_row_with_its_line(tmp_path: Path, capsys):
@@ -80,6 +98,6 @@ def test_fit_reports_a_bad_row_with_its_line(tmp_path: Path, capsys):
 
 def test_dem_profile_without_yade_says_how_to_install(monkeypatch, tmp_path: Path, capsys):
     monkeypatch.setattr(shutil, "which", lambda name: None)
-    code = main(["soil", "dem-profile", "basalt_rocks", "--out", str(tmp_path / "t.csv")])
+    code = main(["soil", "dem-profile", "--soil", "basalt_rocks", "--out", str(tmp_path / "t")])
     assert code == 1
     assert "apt-get install yade" in capsys.readouterr().err

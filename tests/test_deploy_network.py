@@ -38,7 +38,7 @@ REPORT_STATION_KEYS = {
 def apollo(tmp_path_factory) -> tuple[int, Path]:
     out = tmp_path_factory.mktemp("apollo")
     args = ["deploy-network", str(WORLDS_DIR / "apollo14_ase.yaml"), "--out", str(out)]
-    code = main([*args, "--stationxml", str(out / "apollo14.xml"), "--waveforms", str(out / "w")])
+    code = main([*args, "--stationxml", "--waveforms"])
     return code, out
 
 
@@ -81,12 +81,12 @@ def test_recording_verifies_and_holds_the_scene(apollo):
     for expected in (
         "/world/terrain",
         "/world/planned",
-        "/world/as_built",
-        "/world/source_receiver",
+        "/world/as_built/G3",
+        "/world/source_receiver/G3",
         "/world/sources",
-        "/insertion/depth/measured",
-        "/insertion/force/soil",
-        "/insertion/force/feed_forward",
+        "/insertion/G1/depth/measured",
+        "/insertion/G2/force/soil",
+        "/insertion/G3/force/feed_forward",
         "/log",
     ):
         assert expected in paths
@@ -307,7 +307,7 @@ def test_stationxml_validates_and_its_response_restores_ground_velocity(apollo):
     from action_templates.execution.stationxml import BODY_RADIUS_M, local_to_geographic
 
     _, out = apollo
-    path = out / "apollo14.xml"
+    path = out / "stations.xml"
     assert validate_stationxml(str(path)) == (True, ())
     inventory = obspy.read_inventory(str(path))
     network = inventory[0]
@@ -369,11 +369,11 @@ def test_the_self_survey_writes_miniseed_on_the_models_travel_times(apollo):
     true_xy = {s["name"]: s["true_xyz"][:2] for s in report["stations"]}
     shots = shots_along_line([(0.0, 0.0)], list(true_xy.values()), 5.0)
     assert survey["shots"] == len(shots) == 19 and survey["missed"] == 0
-    files = sorted((out / "w").glob("shot_*.mseed"))
+    files = sorted((out / "waveforms").glob("shot_*.mseed"))
     assert len(files) == len(shots)
     sensor = GeophoneSensor.from_properties(load_registry().classes["geophone"].properties)
     layer, settings = TwoLayer(104.0, 299.0, 8.5), ShotSettings()
-    inventory = obspy.read_inventory(str(out / "apollo14.xml"))
+    inventory = obspy.read_inventory(str(out / "stations.xml"))
     for k in (0, 9, 18):
         stream = obspy.read(str(files[k]))
         assert {tr.id for tr in stream} == {f"XX.G{i}.00.DPZ" for i in (1, 2, 3)}

@@ -93,7 +93,7 @@ def test_a_yaml_only_template_is_chosen_and_run(tmp_path: Path, capsys):
 def test_deploy_one_cli_reports_every_step_and_the_hand_tilt_distribution(tmp_path, capsys):
     from action_templates.recording.rerun_recorder import read_series
 
-    record = tmp_path / "one.rrd"
+    record = tmp_path / "recording.rrd"
     code = main(
         [
             "deploy-one",
@@ -103,8 +103,8 @@ def test_deploy_one_cli_reports_every_step_and_the_hand_tilt_distribution(tmp_pa
             "hand",
             "--seeds",
             "2",
-            "--record",
-            str(record),
+            "--out",
+            str(tmp_path),
         ]
     )
     out = capsys.readouterr().out
@@ -112,5 +112,5 @@ def test_deploy_one_cli_reports_every_step_and_the_hand_tilt_distribution(tmp_pa
     assert "hand: 2 seeds" in out and "median" in out
     assert code in (0, 1)
     series = read_series(record)  # both seeds' insertions, at 100 Hz
-    assert len(series["/insertion/depth/measured"][0]) > 2 * 100 * 0.09 / 0.038
-    assert len(series["/insertion/tilt/imu_deg"][0]) == 2
+    assert len(series["/insertion/g1/depth/measured"][0]) > 2 * 100 * 0.09 / 0.038
+    assert len(series["/tilt/g1/imu_deg"][0]) == 2

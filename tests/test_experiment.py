@@ -19,8 +19,7 @@ from action_templates.soil.truth import Mismatch, plant_truth
 @pytest.fixture(scope="module")
 def suite_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("experiment")
-    record = ["--record", str(out / "experiment.rrd")]
-    assert main(["experiment", "--out", str(out), "--seed", "3", *record]) == 0
+    assert main(["experiment", "--out", str(out), "--seed", "3", "--record"]) == 0
     return out
 
 
@@ -46,7 +45,7 @@ def test_suite_writes_metrics_traces_and_figures(suite_run: Path):
 def test_the_experiment_can_be_recorded(suite_run: Path):
     from action_templates.recording.rerun_recorder import read_series
 
-    series = read_series(suite_run / "experiment.rrd")
+    series = read_series(suite_run / "recording.rrd")
     depth = series["/insertion/depth/clay_particles/impedance_ff/90mm/measured_depth_m"]
     assert len(depth[0]) > 3000 and abs(depth[1].max() - 0.09) < 0.003
     assert "/insertion/force/basalt_rocks/state_space/70mm/soil_force_n" in series
@@ -143,16 +142,16 @@ def test_mismatch_is_seeded_and_bounded():
 
 
 def test_identify_cli_writes_a_block(tmp_path: Path, capsys):
-    out = tmp_path / "block.yaml"
-    assert main(["identify", "martian_simulant", "--velocities", "38", "--out", str(out)]) == 0
+    args = ["identify", "--soil", "martian_simulant", "--velocities", "38"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
     assert "error against the plant" in capsys.readouterr().out
-    assert out.read_text().startswith("empirical:")
+    assert (tmp_path / "empirical.yaml").read_text().startswith("empirical:")
 
 
 def test_experiment_rejects_bad_arguments(capsys):
     assert main(["experiment", "--mismatch", "1.5"]) == 2
     assert "mismatch" in capsys.readouterr().err
-    assert main(["experiment", "--soils", "moon_cheese"]) == 2
+    assert main(["experiment", "--soil", "moon_cheese"]) == 2
 
 
 def test_a_stiffness_sweep_scales_plain_impedance_by_force_over_k():

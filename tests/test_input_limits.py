@@ -327,7 +327,7 @@ def test_soil_field_limits(tmp_path, fields, message):
 
 def test_soil_predict_with_the_penetration_model_stays_finite_at_the_limit(tmp_path, capsys):
     path = _soil(tmp_path, friction_angle_deg=70, soil_tool_friction_deg=19)
-    assert main(["soil", "predict", str(path), "--model", "penetration"]) == 0
+    assert main(["soil", "predict", "--soil", str(path), "--model", "penetration"]) == 0
     assert "nan" not in capsys.readouterr().out
 
 
@@ -408,7 +408,7 @@ def test_vocabulary_and_object_class_field_limits(tmp_path):
 
 @pytest.mark.parametrize("points", ["1", "100001"])
 def test_soil_predict_points_are_bounded(capsys, points):
-    assert main(["soil", "predict", "martian_simulant", "--points", points]) == 2
+    assert main(["soil", "predict", "--soil", "martian_simulant", "--points", points]) == 2
     assert "from 2 to 100000 depths" in capsys.readouterr().err
 
 
@@ -452,7 +452,9 @@ def test_a_count_must_be_written_as_an_integer(tmp_path, count):
 
 
 @pytest.mark.parametrize(
-    "command", [["plan"], ["templates", "validate"], ["soil", "predict"]], ids=" ".join
+    "command",
+    [["plan"], ["templates", "validate"], ["soil", "predict", "--soil"]],
+    ids=" ".join,
 )
 def test_the_cli_refuses_a_fifo_and_a_device_in_one_line(tmp_path, capsys, command):
     fifo = tmp_path / "input.yaml"

@@ -169,7 +169,7 @@ def test_yaml_syntax_error_in_a_layout(tmp_path, capsys):
 
 
 def test_plan_writes_pddl(tmp_path, capsys):
-    assert main(["plan", str(APOLLO), "--pddl", str(tmp_path)]) == 0
+    assert main(["plan", str(APOLLO), "--out", str(tmp_path)]) == 0
     domain = (tmp_path / "domain.pddl").read_text()
     problem = (tmp_path / "problem.pddl").read_text()
     for text in (domain, problem):

@@ -136,6 +136,6 @@ def test_without_obspy_the_deployment_runs_and_says_the_survey_was_skipped(
     code, report = run(path, tmp_path / "out")
     assert code == 0 and report["survey"] is None
     assert "no self-survey: it needs ObsPy" in capsys.readouterr().err
-    assert main(["deploy-network", str(path), "--waveforms", str(tmp_path / "w")]) == 1
+    assert main(["deploy-network", str(path), "--out", str(tmp_path / "w"), "--waveforms"]) == 1
     assert "need ObsPy" in capsys.readouterr().err
     assert not (tmp_path / "w").exists()

@@ -49,9 +49,8 @@ def test_an_out_that_is_a_file_or_cannot_be_made_is_an_input_error(tmp_path: Pat
     too_long = tmp_path / ("a" * 300)
     assert main(["deploy-network", str(APOLLO), "--out", str(too_long)]) == 2
     assert "--out: cannot be written: File name too long" in _one_line(capsys)
-    record = ["--record", str(too_long / "x.rrd")]
-    assert main(["deploy-one", "--soil", "martian_simulant", *record]) == 2
-    assert "--record: cannot be written: File name too long" in _one_line(capsys)
+    assert main(["deploy-one", "--soil", "martian_simulant", "--out", str(too_long)]) == 2
+    assert "--out: cannot be written: File name too long" in _one_line(capsys)
 
 
 def test_a_full_disk_is_refused_before_the_run(tmp_path: Path, capsys, monkeypatch):
@@ -79,8 +78,8 @@ def test_a_folder_that_is_not_empty_is_refused_unless_forced(tmp_path: Path, cap
     (killed / outputs.LOCK_NAME).touch()  # what a run killed outright leaves
     with OutputFolder(killed):
         pass
-    assert main(["identify", "clay_particles", "--out", str(out)]) == 2
-    assert f"{out}: --out: is a folder, not a file" in _one_line(capsys)
+    assert main(["identify", "--soil", "clay_particles", "--out", str(out)]) == 2
+    assert f"{out}: --out: is not empty" in _one_line(capsys)
 
 
 @pytest.mark.parametrize("name", ["../..", "/tmp/elsewhere", "a/b", ".."])
@@ -135,18 +134,18 @@ def test_a_planted_report_link_is_not_written_through(tmp_path: Path):
 def test_stationxml_problems_are_found_before_the_run(tmp_path: Path, capsys):
     pytest.importorskip("obspy")
     out = tmp_path / "out"
-    (tmp_path / "a_folder.xml").mkdir()
-    args = ["deploy-network", str(APOLLO), "--out", str(out), "--stationxml"]
-    assert main([*args, str(tmp_path / "a_folder.xml")]) == 2
+    (out / "stations.xml").mkdir(parents=True)
+    args = ["deploy-network", str(APOLLO), "--out", str(out), "--stationxml", "--force"]
+    assert main(args) == 2
     assert "--stationxml: is a folder" in _one_line(capsys)
+    out = tmp_path / "polar"
     polar = _layout(
         tmp_path, origin={"lat_deg": 90.0, "lon_deg": 0.0, "body": "moon"}, receivers=[]
     )
     data = yaml.safe_load(polar.read_text())
     data["receivers"] = [{"name": "G1", "position": [3.0, 2.0]}]
     polar.write_text(yaml.safe_dump(data, sort_keys=False))
-    polar_args = ["deploy-network", str(polar), "--out", str(out), "--stationxml"]
-    assert main([*polar_args, str(tmp_path / "polar.xml")]) == 2
+    assert main(["deploy-network", str(polar), "--out", str(out), "--stationxml"]) == 2
     assert f"{polar}: origin: the stations would not make valid StationXML" in _one_line(capsys)
     assert not (out / "report.json").exists()  # nothing was simulated
 
@@ -197,7 +196,10 @@ def test_a_signal_mid_run_leaves_the_report_map_and_recording_so_far(
     assert time.monotonic() - started < 5.0
     assert process.returncode == status, err
     name = signal.Signals(signum).name
-    assert err.count("\n") == 1 and err.startswith(f"interrupted by {name} at step "), err
+    *shown, last = err.splitlines()  # the progress so far, then one line
+    assert last.startswith(f"interrupted by {name} at step "), err
+    assert shown and all(line.startswith("deploy apollo14-ase ") for line in shown), err
+    assert "stopped" in shown[-1] and "100%" not in shown[-1]
     report = json.loads((out / "report.json").read_text())
     assert report["state"] == "interrupted" and report["seed"] == 14
     stopped = report["interrupted"]
@@ -225,7 +227,7 @@ def test_a_killed_run_leaves_what_it_measured(tmp_path: Path):
     _verify(out / "recording.rrd")
     from action_templates.recording.rerun_recorder import read_series
 
-    assert len(read_series(out / "recording.rrd")["/insertion/depth/measured"][0]) > 100
+    assert len(read_series(out / "recording.rrd")["/insertion/G1/depth/measured"][0]) > 100
 
 
 def _real_then(monkeypatch, module, name: str, signum: int) -> None:
@@ -255,8 +257,8 @@ def test_an_interrupted_experiment_writes_the_soils_finished(tmp_path: Path, cap
     (out / "traces").symlink_to(elsewhere)
     (out / "metrics.csv").symlink_to(tmp_path / "precious.csv")
     (tmp_path / "precious.csv").write_text("precious")
-    args = ["experiment", "--soils", "clay_particles", "martian_simulant", "--out", str(out)]
-    args += ["--controllers", "impedance_ff", "--depth-mm", "90", "--record", str(out / "x.rrd")]
+    args = ["experiment", "--soil", "clay_particles", "--soil", "martian_simulant"]
+    args += ["--out", str(out), "--controllers", "impedance_ff", "--depth-mm", "90", "--record"]
     assert main(args) == 2  # not empty
     assert "--out: is not empty" in _one_line(capsys)
     _real_then(monkeypatch, experiment, "run_suite", signal.SIGTERM)
@@ -274,7 +276,7 @@ def test_an_interrupted_experiment_writes_the_soils_finished(tmp_path: Path, cap
     assert not (out / "traces").is_symlink() and not list(elsewhere.iterdir())
     assert (tmp_path / "precious.csv").read_text() == "precious"
     assert (out / "fig6.png").exists() and (out / "fig7.png").exists()
-    _verify(out / "x.rrd")
+    _verify(out / "recording.rrd")
     assert not list(out.glob(".*"))
 
 
@@ -283,12 +285,14 @@ def test_deploy_one_checks_its_recording_and_keeps_it_when_interrupted(
 ):
     from action_templates.cli import templates
 
-    args = ["deploy-one", "--soil", "martian_simulant", "--seeds", "2", "--record"]
-    assert main([*args, str(tmp_path)]) == 2
-    assert f"{tmp_path}: --record: is a folder, not a file" in _one_line(capsys)
+    args = ["deploy-one", "--soil", "martian_simulant", "--seeds", "2", "--out"]
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "taken" / "earlier.rrd").write_text("keep")
+    assert main([*args, str(tmp_path / "taken")]) == 2
+    assert f"{tmp_path / 'taken'}: --out: is not empty" in _one_line(capsys)
     _real_then(monkeypatch, templates, "deploy_one", signal.SIGINT)
-    recording = tmp_path / "one.rrd"
-    assert main([*args, str(recording)]) == 130
+    recording = tmp_path / "one" / "recording.rrd"
+    assert main([*args, str(recording.parent)]) == 130
     err = capsys.readouterr().err.splitlines()[-1]
     assert (
         err == f"interrupted by SIGINT in seed 1 (1 of 2 done); the recording so far is {recording}"
@@ -296,8 +300,8 @@ def test_deploy_one_checks_its_recording_and_keeps_it_when_interrupted(
     _verify(recording)
     from action_templates.recording.rerun_recorder import read_series
 
-    assert len(read_series(recording)["/insertion/depth/measured"][0]) > 100
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["one.rrd"]
+    assert len(read_series(recording)["/insertion/g1/depth/measured"][0]) > 100
+    assert sorted(p.name for p in recording.parent.iterdir()) == ["recording.rrd"]
 
 
 def test_a_recording_that_cannot_be_written_keeps_its_last_checkpoint(tmp_path: Path):

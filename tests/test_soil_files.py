@@ -107,7 +107,7 @@ def test_unknown_soil_name_lists_the_shipped_ones():
 def test_cli_reports_a_bad_soil_in_one_line_with_exit_2(soil_dict, write_soil, capsys):
     soil_dict["friction_angle_deg"] = 95
     path = write_soil(soil_dict)
-    assert main(["soil", "predict", str(path)]) == 2
+    assert main(["soil", "predict", "--soil", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     line = _line_of(path, "friction_angle_deg:")
     assert err.startswith(f"{path}:{line}: friction_angle_deg: ")
@@ -117,7 +117,7 @@ def test_cli_reports_a_bad_soil_in_one_line_with_exit_2(soil_dict, write_soil, c
 def test_no_traceback_reaches_the_user(write_soil):
     path = write_soil("name: [unclosed\n")
     proc = subprocess.run(
-        [sys.executable, "-m", "action_templates", "soil", "predict", str(path)],
+        [sys.executable, "-m", "action_templates", "soil", "predict", "--soil", str(path)],
         capture_output=True,
         text=True,
         check=False,
@@ -129,7 +129,7 @@ def test_no_traceback_reaches_the_user(write_soil):
 
 def test_experiment_errors_are_one_line_too(tmp_path):
     proc = subprocess.run(
-        [sys.executable, "-m", "action_templates", "experiment", "--soils", "moon_cheese"],
+        [sys.executable, "-m", "action_templates", "experiment", "--soil", "moon_cheese"],
         capture_output=True,
         text=True,
         check=False,

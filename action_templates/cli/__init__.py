@@ -16,6 +16,7 @@ from .. import __version__
 from ..errors import ExecutionError, InputError, PlanningError
 from ..execution.interrupts import Interrupted
 from . import campaign, experiment, network, soil, templates
+from .common import add_verbosity, set_verbosity
 
 EXIT_FAULT = 1
 EXIT_BAD_INPUT = 2
@@ -39,13 +40,24 @@ def build_parser() -> argparse.ArgumentParser:
     templates.register(commands)
     network.register(commands)
     campaign.register(commands)
+    for command in commands_of(parser):
+        add_verbosity(command)
     return parser
+
+
+def commands_of(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """Return every command's parser below ``parser`` (those that run, not their groups)."""
+    groups = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    if not groups:
+        return [parser]
+    return [leaf for group in groups for sub in group.choices.values() for leaf in commands_of(sub)]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    set_verbosity(args)
     try:
         return int(args.run(args) or 0)
     except InputError as exc:

@@ -1,4 +1,5 @@
-"""``action-templates campaign --insertion SOIL``: Monte Carlo insertions on a pool or Dask."""
+"""``action-templates campaign``: Monte Carlo insertions (``--soil SOIL``) or deployments
+(``LAYOUT``) on a process pool or Dask."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 from ..campaign.draws import INSERTION_KEYS, NETWORK_KEYS, parse_variation
 from ..campaign.executors import DaskExecutor, LocalPoolExecutor, TrialExecutor
-from ..campaign.identity import campaign_identity, default_folder
+from ..campaign.identity import campaign_identity, check_folder, default_folder
 from ..campaign.runner import TRIALS_FILE, kept_rows, run_campaign, summary_markdown
 from ..campaign.trials import PASS_MM, InsertionTrial, NetworkTrial, check_variations
 from ..control import CONTROLLER_NAMES
@@ -18,8 +19,8 @@ from ..execution.outputs import write_text
 from ..limits import limits
 from ..network.layout import load_layout
 from ..plots import plot_campaign, save_figure
-from ..progress import ProgressBar
 from ..soil.parameters import resolve_soil
+from .common import add_out, check_fresh, plural, progress_bar, say, verdict
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -28,18 +29,21 @@ def register(commands: argparse._SubParsersAction) -> None:
         "campaign",
         help="Monte Carlo insertions or whole deployments over seeded draws (pool or Dask)",
         description=(
-            "Run N seeded trials — of an insertion and release per controller (--insertion SOIL) "
+            "Run N seeded trials — of an insertion and release per controller (--soil SOIL) "
             "or of a whole deployment (LAYOUT) — each with its own draw of the varied "
             "quantities, on a local process pool (default) or on a Dask cluster (--scheduler). "
             "DIR/campaign.json records what the campaign is; rows go to DIR/trials.csv as they "
-            "finish. Run the same command again to resume (after Ctrl-C or SIGTERM too: exit "
-            "130 or 143, the finished rows kept); a folder of another campaign is refused. "
-            "Writes DIR/summary.md and DIR/campaign.png."
+            "finish. Run the same command again with --resume to continue (after Ctrl-C or "
+            "SIGTERM too: exit 130 or 143, the finished rows kept); a folder of another "
+            "campaign is refused. Writes DIR/summary.md and DIR/campaign.png. Progress and "
+            "the time left go to stderr."
         ),
     )
     target = campaign.add_mutually_exclusive_group(required=True)
     target.add_argument("layout", nargs="?", type=Path, metavar="LAYOUT", help="a network layout")
-    target.add_argument("--insertion", metavar="SOIL", help="one insertion into this soil")
+    target.add_argument(
+        "--soil", metavar="SOIL", help="one insertion into this soil (a file or a shipped name)"
+    )
     campaign.add_argument(
         "--trials", type=int, required=True, metavar="N", help="trials per controller"
     )
@@ -73,11 +77,11 @@ def register(commands: argparse._SubParsersAction) -> None:
     campaign.add_argument(
         "--scheduler", metavar="ADDRESS", help="a Dask scheduler, tcp://host:port"
     )
-    campaign.add_argument(
-        "--out",
-        type=Path,
-        metavar="DIR",
-        help="the campaign's folder (out/campaign-SOIL-seedN, out/campaign-LAYOUT-seedN)",
+    add_out(
+        campaign,
+        f"campaign.json, {TRIALS_FILE}, summary.md, campaign.png",
+        default="out/campaign-SOIL-seedN or out/campaign-LAYOUT-seedN",
+        resume="the same campaign's trials not yet in DIR/trials.csv are run",
     )
     campaign.add_argument("--seed", type=int, default=0)
     campaign.set_defaults(run=run_campaign_command)
@@ -89,7 +93,7 @@ def run_campaign_command(args: argparse.Namespace) -> int:
         raise InputError("(arguments)", None, "trials", "--trials and --workers must be ≥ 1")
     bounds = limits()
     bounds.check("workers", args.workers, "(arguments)", None, "workers")
-    runs = len(args.controllers) * len(args.depth_mm) if args.insertion else 1
+    runs = len(args.controllers) * len(args.depth_mm) if args.soil else 1
     bounds.check("trials", args.trials * runs, "(arguments)", None, "trials")
     if args.seed < 0:
         raise InputError("(arguments)", None, "seed", f"--seed must be ≥ 0, got {args.seed}")
@@ -114,7 +118,7 @@ def run_campaign_command(args: argparse.Namespace) -> int:
             for trial in range(args.trials)
         ]
     else:
-        soil = resolve_soil(args.insertion)
+        soil = resolve_soil(args.soil)
         name = soil.name
         try:
             check_variations(str(soil.path), variations)
@@ -142,15 +146,19 @@ def run_campaign_command(args: argparse.Namespace) -> int:
             for trial in range(args.trials)
         ]
     out = args.out or default_folder(campaign_identity(trials))
+    check_folder(out, campaign_identity(trials))  # another campaign's folder: name the change
+    check_fresh(args, out)
+    bar = progress_bar(f"campaign {name}")
     with interruptible():
         try:
             with _executor(args) as executor:  # a signal ends the workers at once
-                rows = run_campaign(trials, executor, out, ProgressBar("campaign"))
+                rows = run_campaign(trials, executor, out, bar)
+            bar("done", 1.0)
         except Interrupted as stop:  # printed with this, exit 130 or 143
             kept = len(kept_rows(out / TRIALS_FILE)[1])
             stop.detail = (
                 f"with {kept} of {len(trials)} trials kept in {out / TRIALS_FILE}; "
-                "the same command resumes"
+                "the same command with --resume continues"
             )
             raise
     varied = ", ".join(args.vary) or "nothing"
@@ -158,8 +166,10 @@ def run_campaign_command(args: argparse.Namespace) -> int:
     summary = summary_markdown(rows, title)
     write_text(out / "summary.md", summary)
     save_figure(plot_campaign(rows, title), out / "campaign.png")
-    print(summary, end="")
-    print(f"wrote {out / TRIALS_FILE}, {out / 'summary.md'}, {out / 'campaign.png'}")
+    say(summary, end="")
+    say(f"wrote {out / TRIALS_FILE}, {out / 'summary.md'}, {out / 'campaign.png'}")
+    passed = sum(str(row["ok"]) == "True" for row in rows)
+    verdict(f"campaign {name}: {passed} of {plural(len(rows), 'trial')} ok ({out})")
     return 0
 
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from contextlib import ExitStack
 from pathlib import Path
 
 from ..control import CONTROLLER_NAMES as CONTROLLERS
 from ..control import FEED_FORWARD_CONTROLLERS as FEED_FORWARD
 from ..errors import InputError
 from ..execution.interrupts import Interrupted, interruptible
-from ..execution.outputs import OutputFolder, check_output_file, staged, write_text
+from ..execution.outputs import staged, write_text
 from ..experiment import DEFAULT_VELOCITIES_M_S
 from ..experiment.identify import identify
 from ..experiment.suite import (
@@ -37,8 +38,13 @@ from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, Soil, resolve_soil
 from ..soil.truth import TRUTH_BUILDERS
+from .common import add_out, output_folder, plural, progress_bar, say, verdict
 
 TRUTH_CHOICES = ("default", *TRUTH_BUILDERS)
+#: The recording ``experiment --record`` writes into its --out folder.
+RECORDING = "recording.rrd"
+#: The soil-file block ``identify --out DIR`` writes.
+EMPIRICAL_FILE = "empirical.yaml"
 
 
 def _add_plant_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,19 +73,26 @@ def register(commands: argparse._SubParsersAction) -> None:
             "Insert the geophone dummy with the simulated 7-DoF arm into each soil with each "
             "controller: a straight line down at an average 38 mm/s to full spike depth, then "
             "hold. Writes DIR/metrics.csv, DIR/traces/, DIR/fig6.png and DIR/fig7.png. Ctrl-C "
-            "(SIGTERM) writes the soils finished so far and exits 130 (143)."
+            "(SIGTERM) writes the soils finished so far and exits 130 (143). Progress and the "
+            "time left go to stderr."
         ),
     )
     experiment.add_argument(
-        "--soils", nargs="+", default=list(PAPER_SOILS), metavar="SOIL", help="soils (paper's 3)"
+        "--soil",
+        action="append",
+        metavar="SOIL",
+        help="a soil file or a shipped name, repeatable (default: the paper's three)",
     )
     experiment.add_argument(
         "--controllers", nargs="+", choices=CONTROLLERS, default=list(CONTROLLERS)
     )
-    experiment.add_argument("--out", type=Path, default=Path("out/experiment"), metavar="DIR")
-    experiment.add_argument(
-        "--force", action="store_true", help="write into an output folder that is not empty"
+    add_out(
+        experiment,
+        "metrics.csv, traces/, fig6.png, fig7.png (stiffness.png, summary.csv, packings.png, "
+        f"{RECORDING} when asked)",
+        default="out/experiment",
     )
+    experiment.set_defaults(out=Path("out/experiment"))
     experiment.add_argument(
         "--ff-model",
         choices=("default", *MODEL_BUILDERS, "identified"),
@@ -114,9 +127,9 @@ def register(commands: argparse._SubParsersAction) -> None:
     )
     experiment.add_argument(
         "--record",
-        type=Path,
-        metavar="FILE.rrd",
-        help="also write every trial's trace as a rerun recording (open with 'rerun FILE.rrd')",
+        action="store_true",
+        help=f"also write every trial's trace as a rerun recording, DIR/{RECORDING} (open "
+        f"with 'rerun DIR/{RECORDING}')",
     )
     _add_plant_arguments(experiment)
     experiment.set_defaults(run=run_experiment)
@@ -131,7 +144,9 @@ def register(commands: argparse._SubParsersAction) -> None:
             "soil-file block."
         ),
     )
-    ident.add_argument("soil", metavar="SOIL", help="soil file or shipped name")
+    ident.add_argument(
+        "--soil", required=True, metavar="SOIL", help="a soil file or a shipped name"
+    )
     ident.add_argument(
         "--velocities",
         nargs="+",
@@ -143,7 +158,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     ident.add_argument(
         "--noise", type=float, default=0.0, metavar="N", help="force-sensor noise σ in N (0)"
     )
-    ident.add_argument("--out", type=Path, metavar="FILE", help="write the empirical block here")
+    add_out(ident, f"{EMPIRICAL_FILE}, the identified soil-file block")
     _add_plant_arguments(ident)
     ident.set_defaults(run=run_identify)
 
@@ -165,7 +180,7 @@ def run_experiment(args: argparse.Namespace) -> int:
         )
     if args.packings < 1:
         raise InputError("--packings", None, "packings", f"must be at least 1, got {args.packings}")
-    soils = [resolve_soil(name) for name in args.soils]
+    soils = [resolve_soil(name) for name in args.soil or PAPER_SOILS]
     settings = SuiteSettings(
         controllers=tuple(args.controllers),
         truth=args.truth,
@@ -176,14 +191,15 @@ def run_experiment(args: argparse.Namespace) -> int:
         stiffnesses_n_m=tuple(args.stiffness_n_m),
         plants=args.packings,
     )
-    with OutputFolder(args.out, args.force):
-        if args.record:
-            check_output_file(args.record, "--record")
+    args.record = args.out / RECORDING if args.record else None
+    with output_folder(args):
         runs: list[SuiteRun] = []
+        bar = progress_bar("experiment")
         with interruptible():
             try:
-                for soil in soils:  # soil by soil, so that a signal keeps the soils finished
-                    runs += run_suite([soil], settings, ProgressBar(f"experiment {soil.name}"))
+                for k, soil in enumerate(soils):  # soil by soil: a signal keeps those finished
+                    runs += run_suite([soil], settings, _overall(bar, k, len(soils)))
+                bar("done", 1.0)
             except Interrupted as exc:
                 finished = [soil for soil in soils if any(r.soil == soil.name for r in runs)]
                 if runs:
@@ -194,7 +210,21 @@ def run_experiment(args: argparse.Namespace) -> int:
                 )
                 raise
             _write_experiment(runs, soils, settings, args)
+    verdict(
+        f"experiment: {plural(len(runs), 'insertion')} in {plural(len(soils), 'soil')} ({args.out})"
+    )
     return 0
+
+
+def _overall(bar: ProgressBar, k: int, soils: int):
+    """Return the progress callback of the ``k``-th of ``soils`` soils: its fraction of the
+    whole suite on one bar (its own ``done`` left to the caller)."""
+
+    def report(phase: str, fraction: float) -> None:
+        if phase != "done":
+            bar(phase, (k + fraction) / soils)
+
+    return report
 
 
 def _write_experiment(
@@ -243,18 +273,18 @@ def _write_experiment(
             write_summary(runs, folder / "summary.csv")
             save_figure(plot_packings(metric_rows(runs)), folder / "packings.png")
     if len(settings.stiffnesses_n_m) > 1:
-        print(f"wrote {args.out / 'stiffness.png'}")
+        say(f"wrote {args.out / 'stiffness.png'}")
     for run in runs:
         if (run.result.controller, run.target_m) == (runs[0].result.controller, runs[0].target_m):
-            print(f"{run.soil} plant {run.plant}: {run.truth.description}")
+            say(f"{run.soil} plant {run.plant}: {run.truth.description}")
     feed_forwards = {run.soil: run.feed_forward for run in runs}
-    print("; ".join(f"{soil}: feed-forward {text}" for soil, text in feed_forwards.items()))
-    print(format_table(runs))
+    say("; ".join(f"{soil}: feed-forward {text}" for soil, text in feed_forwards.items()))
+    say(format_table(runs))
     traces = len(paths) - 1
-    print(f"wrote {args.out / paths[0].name}, {traces} traces, fig6.png, fig7.png in {args.out}")
+    say(f"wrote {args.out / paths[0].name}, {traces} traces, fig6.png, fig7.png in {args.out}")
     if settings.plants > 1:
-        print(format_summary(runs))
-        print(f"wrote {args.out / 'summary.csv'} and {args.out / 'packings.png'}")
+        say(format_summary(runs))
+        say(f"wrote {args.out / 'summary.csv'} and {args.out / 'packings.png'}")
     if args.record:
         # rerun takes 0.4 s to import: only a run that records pays it.
         from ..recording.rerun_recorder import RerunRecorder
@@ -263,7 +293,7 @@ def _write_experiment(
             for run in runs:
                 label = f"{run.soil}/{run.result.controller}/{1000 * run.target_m:.0f}mm"
                 recorder.log_trace(label, run.result.trace.columns())
-        print(f"wrote {args.record}")
+        say(f"wrote {args.record}")
 
 
 def run_identify(args: argparse.Namespace) -> int:
@@ -272,33 +302,33 @@ def run_identify(args: argparse.Namespace) -> int:
     if min(args.velocities) <= 0 or args.noise < 0:
         raise InputError("(arguments)", None, "velocities", "speeds must be > 0, noise ≥ 0")
     soil = resolve_soil(args.soil)
-    if args.out:
-        check_output_file(args.out, "--out")
-    settings = SuiteSettings(truth=args.truth, mismatch=args.mismatch, seed=args.seed)
-    truth = soil_truth(soil, settings)
-    bar = ProgressBar(f"identify {soil.name}")
-    found = identify(
-        truth,
-        [v / 1000.0 for v in args.velocities],
-        force_noise_n=args.noise,
-        seed=args.seed,
-        progress=bar,
-    )
-    bar("done", 1.0)
-    fit = found.fit
-    print(f"plant: {truth.description}")
-    speeds = ", ".join(f"{v:g}" for v in args.velocities)
-    print(f"identified from {fit.samples} samples at {speeds} mm/s")
-    print(f"C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m, R² = {fit.r_squared:.4f}")
-    if truth.constants is not None:
-        c1, c2 = truth.constants.c1_n_m2, truth.constants.c2_n_m
-        print(
-            f"error against the plant: C1 {100 * (fit.c1_n_m2 / c1 - 1):+.1f} %, "
-            f"C2 {100 * (fit.c2_n_m / c2 - 1):+.1f} %"
+    with ExitStack() as folder:
+        if args.out:
+            folder.enter_context(output_folder(args))
+        settings = SuiteSettings(truth=args.truth, mismatch=args.mismatch, seed=args.seed)
+        truth = soil_truth(soil, settings)
+        bar = progress_bar(f"identify {soil.name}")
+        found = identify(
+            truth,
+            [v / 1000.0 for v in args.velocities],
+            force_noise_n=args.noise,
+            seed=args.seed,
+            progress=bar,
         )
-    block = fit.yaml_block()
-    print(block, end="")
-    if args.out:
-        write_text(args.out, block)
-        print(f"wrote {args.out}")
+        bar("done", 1.0)
+        fit = found.fit
+        say(f"plant: {truth.description}")
+        speeds = ", ".join(f"{v:g}" for v in args.velocities)
+        say(f"identified from {fit.samples} samples at {speeds} mm/s")
+        if truth.constants is not None:
+            c1, c2 = truth.constants.c1_n_m2, truth.constants.c2_n_m
+            say(
+                f"error against the plant: C1 {100 * (fit.c1_n_m2 / c1 - 1):+.1f} %, "
+                f"C2 {100 * (fit.c2_n_m / c2 - 1):+.1f} %"
+            )
+        block = fit.yaml_block()
+        say(block, end="")
+        if args.out:
+            say(f"wrote {write_text(args.out / EMPIRICAL_FILE, block)}")
+    verdict(f"C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m, R² = {fit.r_squared:.4f}")
     return 0

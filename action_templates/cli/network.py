@@ -1,15 +1,18 @@
-"""``action-templates plan``: the deployment plan of a layout, and its PDDL."""
+"""``action-templates plan`` and ``deploy-network``: a layout's plan (text, JSON, PDDL)
+and its deployment."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from contextlib import ExitStack, suppress
 from pathlib import Path
+from typing import Any
 
 from ..errors import InputError
-from ..execution.events import StepFinished
+from ..execution.events import Event, StepFinished
 from ..execution.interrupts import Interrupted, interruptible
 from ..execution.network import NetworkRun, deploy_network
 from ..execution.outputs import (
@@ -31,10 +34,18 @@ from ..network.layout import load_layout
 from ..planning.pddl import pddl_files
 from ..planning.planner import NetworkPlan, plan_network
 from ..plots import plot_network_map, save_figure
+from ..progress import DeploymentProgress, ProgressBar
 from ..survey.run import SurveyResult
 from ..survey.sensor import GeophoneSensor
 from ..templates.registry import Registry, load_registry
+from .common import add_out, detail, output_folder, plural, progress_bar, say, verdict, warn
 from .templates import add_templates_option
+
+#: The files ``plan --out DIR`` writes.
+PLAN_FILES = ("plan.json", "domain.pddl", "problem.pddl")
+#: Where ``deploy-network --stationxml`` and ``--waveforms`` write, inside DIR.
+STATIONXML_FILE = "stations.xml"
+WAVEFORMS_FOLDER = "waveforms"
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -45,12 +56,17 @@ def register(commands: argparse._SubParsersAction) -> None:
         description=(
             "Check the layout, place every receiver (moving an infeasible site within its "
             "distance tolerance), order the sites on the terrain's traversability graph and "
-            "chain the Action Templates. Exit 2 for a bad file, 3 for a layout that cannot be "
-            "deployed."
+            "chain the Action Templates. With --json the plan goes to stdout as JSON (sites, "
+            "route legs, steps with their base poses, warnings); with --out DIR it is also "
+            "written as DIR/plan.json beside the PDDL domain and problem (DIR/domain.pddl, "
+            "DIR/problem.pddl). Exit 2 for a bad file, 3 for a layout that cannot be deployed."
         ),
     )
     plan.add_argument("layout", type=Path, metavar="LAYOUT.yaml")
-    plan.add_argument("--pddl", type=Path, metavar="DIR", help="write domain.pddl, problem.pddl")
+    plan.add_argument(
+        "--json", action="store_true", help="print the plan as JSON on stdout (nothing else)"
+    )
+    add_out(plan, ", ".join(PLAN_FILES))
     add_templates_option(plan)
     plan.set_defaults(run=run_plan)
 
@@ -63,66 +79,145 @@ def register(commands: argparse._SubParsersAction) -> None:
             "step by sensing, and write DIR/report.json, DIR/report.md, DIR/map.png and "
             "DIR/recording.rrd (open it with 'rerun DIR/recording.rrd'). With a survey in the "
             "layout (and ObsPy), the sources then fire and the report adds the seismic "
-            "self-survey. Exit 0 when every station meets its checks, 1 when some failed or "
-            "was judged good wrongly, 2 for a bad file or output folder, 3 for a layout that "
+            "self-survey. Progress and the time left go to stderr. Exit 0 when every station "
+            "meets its checks, 1 when some failed or was judged good wrongly, 2 for a bad "
+            "file or output folder (one that is not empty needs --force), 3 for a layout that "
             "cannot be deployed, 4 for a bug, 130 (143) when stopped by Ctrl-C (SIGTERM): the "
             "outputs then hold the run so far, and report.json is rewritten after every station."
         ),
     )
     deploy.add_argument("layout", type=Path, metavar="LAYOUT.yaml")
-    deploy.add_argument("--out", type=Path, metavar="DIR", help="output folder (out/NAME)")
+    add_out(
+        deploy,
+        "report.json, report.md, map.png, recording.rrd (and camera images a template takes)",
+        default="out/NAME, NAME the layout's",
+    )
     deploy.add_argument("--seed", type=int, help="seed of the run (default: the layout's)")
     deploy.add_argument("--no-record", action="store_true", help="write no rerun recording")
     deploy.add_argument(
-        "--force", action="store_true", help="write into an output folder that is not empty"
-    )
-    deploy.add_argument(
         "--stationxml",
-        type=Path,
-        metavar="FILE",
-        help="also write the as-built network as StationXML (needs the 'seismo' extra)",
+        action="store_true",
+        help=f"also write the as-built network as StationXML, DIR/{STATIONXML_FILE} (needs "
+        "the layout's origin and the 'seismo' extra)",
     )
     deploy.add_argument(
         "--waveforms",
-        type=Path,
-        metavar="DIR",
-        help="write the self-survey's shots as miniSEED, DIR/shot_KK.mseed (needs the layout's "
-        "survey and the 'seismo' extra)",
+        action="store_true",
+        help=f"write the self-survey's shots as miniSEED, DIR/{WAVEFORMS_FOLDER}/shot_KK.mseed "
+        "(needs the layout's survey and the 'seismo' extra)",
     )
     add_templates_option(deploy)
     deploy.set_defaults(run=run_deploy_network)
 
 
 def run_plan(args: argparse.Namespace) -> int:
-    """Print the plan; optionally write its PDDL."""
+    """Print the plan (as text or JSON); with ``--out`` write it and its PDDL."""
     layout = load_layout(args.layout)
     registry = load_registry(args.templates, args.models)
-    plan = plan_network(layout, registry)
-    print(f"network {layout.name} on the {layout.body}: {len(plan.receivers)} receivers")
-    for placed in plan.receivers:
-        distances = layout.planned_distances(
-            next(r for r in layout.receivers if r.name == placed.name)
+    with ExitStack() as folder:
+        if args.out:
+            folder.enter_context(output_folder(args))
+        plan = plan_network(layout, registry)
+        used, warnings = _user_templates(registry, plan)
+        document = plan_document(plan, warnings)
+        for warning in warnings:
+            warn(warning)
+        text = json.dumps(document, indent=2, ensure_ascii=False)
+        if args.json:
+            print(text)
+        else:
+            _print_plan(plan, document, used)
+        if args.out:
+            headers = [t.header for t in registry.templates.values()]
+            texts = {"plan.json": text + "\n", **pddl_files(plan, registry.vocabulary, headers)}
+            written = [write_text(args.out / name, texts[name]) for name in PLAN_FILES]
+            if not args.json:
+                say("wrote " + ", ".join(str(p) for p in written))
+    if not args.json:
+        verdict(
+            f"plan {layout.name}: {plural(len(plan.receivers), 'receiver')}, "
+            f"{plural(len(plan.steps), 'step')}, route {document['route']['length_m']:.1f} m"
         )
-        text = ", ".join(f"{s} {d:.2f} m" for s, d in distances.items())
-        moved = f", moved {placed.moved_m:.2f} m ({placed.reason})" if placed.moved_m else ""
-        slope = float(plan.terrain.slope_deg(*placed.site))
-        print(
-            f"  {placed.name} -> {plan.assignment[placed.name]} at ({placed.site[0]:.2f}, "
-            f"{placed.site[1]:.2f}) m, slope {slope:.1f}°; planned {text}{moved}"
-        )
-    total = sum(leg.length_m for leg in plan.legs)
-    print(f"route: {' → '.join(['lander', *(leg.end for leg in plan.legs)])} ({total:.1f} m)")
-    print(f"plan: {len(plan.steps)} steps")
-    for i, step in enumerate(plan.steps, 1):
-        print(f"  {i:3d}. {step.name}{_pose_text(step)}")
-    _report_user_templates(registry, plan)
-    if args.pddl:
-        headers = [t.header for t in registry.templates.values()]
-        for name, text in pddl_files(plan, registry.vocabulary, headers).items():
-            path = args.pddl / name
-            check_output_file(path, "--pddl")
-            print(f"wrote {write_text(path, text)}")
     return 0
+
+
+def plan_document(plan: NetworkPlan, warnings: list[str]) -> dict[str, Any]:
+    """Return the plan as plain data: the network, each receiver's site (m, degrees), the
+    route's legs (m), each step with its base pose (m, degrees; None for a step that does
+    not set it) and the warnings."""
+    layout = plan.layout
+    sites = []
+    for placed in plan.receivers:
+        receiver = next(r for r in layout.receivers if r.name == placed.name)
+        sites.append(
+            {
+                "receiver": placed.name,
+                "geophone": plan.assignment[placed.name],
+                "planned_m": [float(v) for v in placed.planned],
+                "site_m": [float(v) for v in placed.site],
+                "moved_m": float(placed.moved_m),
+                "moved_because": placed.reason,
+                "slope_deg": float(plan.terrain.slope_deg(*placed.site)),
+                "source_distances_m": {
+                    s: float(d) for s, d in layout.planned_distances(receiver).items()
+                },
+            }
+        )
+    steps = []
+    for number, step in enumerate(plan.steps, 1):
+        base = step.option.poses.get("base")
+        pose = None
+        if base is not None:
+            pose = {"x_m": float(base[0]), "y_m": float(base[1])}
+            pose["heading_deg"] = math.degrees(base[2])
+        steps.append(
+            {
+                "number": number,
+                "action": step.name,
+                "template": step.template,
+                "arguments": dict(step.arguments),
+                "base_pose": pose,
+            }
+        )
+    legs = [
+        {"from": leg.start, "to": leg.end, "length_m": float(leg.length_m)} for leg in plan.legs
+    ]
+    return {
+        "network": layout.name,
+        "body": layout.body,
+        "sites": sites,
+        "route": {
+            "stops": ["lander", *(leg.end for leg in plan.legs)],
+            "length_m": sum(leg["length_m"] for leg in legs),
+            "legs": legs,
+        },
+        "steps": steps,
+        "templates_used": plan.templates_used(),
+        "warnings": warnings,
+    }
+
+
+def _print_plan(plan: NetworkPlan, document: dict[str, Any], used: list[str]) -> None:
+    """Print the plan's sites, route and steps (verbose: every pose of each step)."""
+    layout = plan.layout
+    say(f"network {layout.name} on the {layout.body}: {plural(len(plan.receivers), 'receiver')}")
+    for site in document["sites"]:
+        text = ", ".join(f"{s} {d:.2f} m" for s, d in site["source_distances_m"].items())
+        moved = site["moved_m"] and f", moved {site['moved_m']:.2f} m ({site['moved_because']})"
+        x, y = site["site_m"]
+        say(
+            f"  {site['receiver']} -> {site['geophone']} at ({x:.2f}, {y:.2f}) m, "
+            f"slope {site['slope_deg']:.1f}°; planned {text}{moved or ''}"
+        )
+    route = document["route"]
+    say(f"route: {' → '.join(route['stops'])} ({route['length_m']:.1f} m)")
+    say(f"plan: {plural(len(plan.steps), 'step')}")
+    for i, step in enumerate(plan.steps, 1):
+        say(f"  {i:3d}. {step.name}{_pose_text(step)}")
+        for name, pose in step.option.poses.items():
+            detail(f"         {name}: " + ", ".join(f"{float(v):.3f}" for v in pose))
+    for line in used:
+        say(line)
 
 
 def _pose_text(step) -> str:
@@ -133,22 +228,23 @@ def _pose_text(step) -> str:
     return f"  base ({base[0]:.2f}, {base[1]:.2f}) m, {math.degrees(base[2]):.0f}°"
 
 
-def _report_user_templates(registry, plan) -> None:
-    """Name the user's templates the plan uses; warn, a line each, of those it does not."""
+def _user_templates(registry: Registry, plan: NetworkPlan) -> tuple[list[str], list[str]]:
+    """Return a line for each of the user's templates the plan uses, and a warning for each
+    it does not."""
     used = set(plan.templates_used())
-    mine = registry.user_templates()
-    for template in mine:
+    lines, warnings = [], []
+    for template in registry.user_templates():
         replaced = registry.replaced.get(template.name)
         role = f" (in place of {replaced})" if replaced else ""
         if template.name in used:
             steps = sum(step.template == template.name for step in plan.steps)
-            print(f"user template {template.name}{role}: used in {steps} steps")
+            lines.append(f"user template {template.name}{role}: used in {plural(steps, 'step')}")
         else:
-            print(
-                f"warning: user template {template.name}{role} ({template.path}) is used by "
-                "no step of the plan",
-                file=sys.stderr,
+            warnings.append(
+                f"user template {template.name}{role} ({template.path}) is used by no step "
+                "of the plan"
             )
+    return lines, warnings
 
 
 def run_deploy_network(args: argparse.Namespace) -> int:
@@ -169,16 +265,14 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     if args.stationxml or args.waveforms:
         require_obspy()
     if layout.survey is not None and not surveying:
-        print(
-            "warning: no self-survey: it needs ObsPy (pip install -e '.[seismo]')", file=sys.stderr
-        )
+        warn("no self-survey: it needs ObsPy (pip install -e '.[seismo]')")
     out = args.out or Path("out") / plain_name(layout.name, layout.path, "name")
     with ExitStack() as folders:
-        folders.enter_context(OutputFolder(out, args.force))
-        if args.waveforms:
-            folders.enter_context(OutputFolder(args.waveforms, args.force, "--waveforms"))
+        folders.enter_context(output_folder(args, out))
         if args.stationxml:
-            check_output_file(args.stationxml, "--stationxml")
+            check_output_file(out / STATIONXML_FILE, "--stationxml")
+        if args.waveforms:
+            folders.enter_context(OutputFolder(out / WAVEFORMS_FOLDER, True, "--waveforms"))
         folders.enter_context(interruptible())  # the lock goes even if planning is stopped
         plan = plan_network(layout, registry)
         if args.stationxml:
@@ -196,9 +290,19 @@ def _deploy(
 ) -> int:
     """Deploy a checked plan into a checked folder; write and print what it gave."""
     layout = plan.layout
-    print(f"network {layout.name}: {len(plan.receivers)} receivers, {len(plan.steps)} steps")
-    _report_user_templates(registry, plan)
-    observers = [_progress(len(plan.steps))]
+    receivers = plural(len(plan.receivers), "receiver")
+    say(f"network {layout.name}: {receivers}, {plural(len(plan.steps), 'step')}")
+    used, warnings = _user_templates(registry, plan)
+    for line in used:
+        say(line)
+    for warning in warnings:
+        warn(warning)
+    bar = progress_bar(f"deploy {layout.name}")
+    observers = [
+        _step_lines(len(plan.steps), bar),
+        DeploymentProgress(bar, len(plan.steps), len(plan.receivers)),
+    ]
+    stationxml = out / STATIONXML_FILE if args.stationxml else None
     # rerun takes 0.4 s to import: only a run that records pays it.
     from ..recording.rerun_recorder import RerunRecorder
 
@@ -218,7 +322,7 @@ def _deploy(
         run = run or getattr(exc, "partial_run", None)
         if run is not None:
             _interrupted_in_survey(run, exc)
-            _write_outputs(run, out, args.stationxml, sensor, None)
+            _write_outputs(run, out, stationxml, sensor, None)
             if isinstance(exc, Interrupted):
                 where = run.error.removeprefix(f"interrupted by {exc.signal_name}")
                 exc.detail = f"{where.strip()}; the run so far is in {out}"
@@ -226,20 +330,32 @@ def _deploy(
             with suppress(InputError):  # it keeps its last station's checkpoint
                 recorder.close()
         raise
-    written = _write_outputs(run, out, args.stationxml, sensor, survey)
+    written = _write_outputs(run, out, stationxml, sensor, survey)
     if survey is not None and args.waveforms:
-        written += write_miniseed(survey, run, sensor, args.waveforms)
+        written += write_miniseed(survey, run, sensor, out / WAVEFORMS_FOLDER)
     if survey is not None and survey.poorly_coupled:
-        print("poorly coupled by the survey's amplitudes: " + ", ".join(survey.poorly_coupled))
+        say("poorly coupled by the survey's amplitudes: " + ", ".join(survey.poorly_coupled))
     for station in run.stations.values():
-        verdict = "ok" if station.ok else f"FAILED ({station.failure})"
+        outcome = "ok" if station.ok else f"FAILED ({station.failure})"
         tilt = "—" if station.tilt_deg is None else f"{station.tilt_deg:.2f}°"
-        print(f"  {station.name:<14} tilt {tilt:>7}  {verdict}")
+        say(f"  {station.name:<14} tilt {tilt:>7}  {outcome}")
     if run.error:
-        print(f"fault during the run: {run.error}")
+        print(f"fault during the run: {run.error}", file=sys.stderr)
     written += [out / "recording.rrd"] if recorder else []
-    print("wrote " + ", ".join(str(p) for p in written))
+    say("wrote " + ", ".join(str(p) for p in written))
+    verdict(_verdict(run, out))
     return 0 if run.ok else 1
+
+
+def _verdict(run: NetworkRun, out: Path) -> str:
+    """Return the run's one line: the stations that met their checks, those that did not."""
+    stations = list(run.stations.values())
+    good = [s for s in stations if s.ok and not s.undetected]
+    text = f"{run.plan.layout.name}: {len(good)} of {plural(len(stations), 'station')} ok"
+    bad = [s.name for s in stations if s not in good]
+    text += f", failed: {', '.join(bad)}" if bad else ""
+    text += ", the run stopped by a fault" if run.error else ""
+    return f"{text} ({out})"
 
 
 def _interrupted_in_survey(run: NetworkRun, exc: BaseException) -> None:
@@ -268,18 +384,26 @@ def _write_outputs(
     return written
 
 
-def _progress(total: int):
-    """Return an observer that prints each finished step with a count."""
+def _step_lines(total: int, bar: ProgressBar):
+    """Return an observer that prints each finished step with a count (verbose: what it
+    measured, its failed checks and times), clearing the progress line first."""
 
-    def show(event) -> None:
+    def show(event: Event) -> None:
         if isinstance(event, StepFinished):
+            bar.clear()
             result = event.result
-            verdict = "ok" if result.ok else "FAILED"
+            outcome = "ok" if result.ok else "FAILED"
             count = (
                 f"[{result.index + 1:3d}]"
                 if result.index >= total
                 else f"[{result.index + 1:3d}/{total}]"
             )
-            print(f"  {count} {result.action:<44} {verdict}  {result.message}", flush=True)
+            say(f"  {count} {result.action:<44} {outcome}  {result.message}", flush=True)
+            values = ", ".join(f"{k} {v:.3g}" for k, v in result.measurements.items())
+            if values:
+                detail(f"        measured: {values}")
+            for check in result.failed:
+                detail(f"        postcondition failed: {check}")
+            detail(f"        sim {result.sim_time_s:.2f} s, wall {result.wall_time_s:.2f} s")
 
     return show

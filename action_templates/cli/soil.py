@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import io
 import shlex
 import sys
 import time
@@ -14,17 +15,31 @@ import numpy as np
 
 from ..csvio import read_table
 from ..errors import InputError
+from ..execution.outputs import write_text
 from ..plots import ForceCurve, plot_fit, plot_force_curves, save_figure
-from ..progress import ProgressBar
 from ..soil.dem import DemProfileModel, DemSettings, run_dem_ensemble, run_dem_profile
 from ..soil.empirical import fit_c1_c2, uncertainty_text
 from ..soil.feme import SPIKE_LENGTH_M, beta_range_deg, critical_n_factors, n_factors
 from ..soil.models import MODEL_BUILDERS, build_model
 from ..soil.parameters import SOILS_DIR, Soil, resolve_soil, shipped_soil_names
+from .common import (
+    add_out,
+    output_folder,
+    plural,
+    progress_bar,
+    quiet,
+    say,
+    verdict,
+    warn,
+)
 
 MODEL_CHOICES = ("preferred", *MODEL_BUILDERS)
 MAX_POINTS = 100_000  # depths ``predict`` evaluates at most
 STYLES = {"feme": "-", "penetration": ":", "dem": "-.", "empirical": "--"}
+#: The files the sub-commands write into their --out folder.
+FORCES_CSV, FORCES_PNG = "forces.csv", "forces.png"
+FIT_PNG, EMPIRICAL_FILE = "fit.png", "empirical.yaml"
+PROFILE_PNG = "profile.png"
 
 
 def register(commands: argparse._SubParsersAction) -> None:
@@ -44,7 +59,12 @@ def register(commands: argparse._SubParsersAction) -> None:
             f"Soils are files or names of shipped soils (default: all of {SOILS_DIR})."
         ),
     )
-    predict.add_argument("soils", nargs="*", metavar="SOIL", help="soil file or shipped name")
+    predict.add_argument(
+        "--soil",
+        action="append",
+        metavar="SOIL",
+        help="a soil file or a shipped name, repeatable (default: every shipped soil)",
+    )
     predict.add_argument(
         "--model",
         action="append",
@@ -55,8 +75,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         "--depth-max", type=float, default=SPIKE_LENGTH_M, metavar="M", help="deepest depth, m"
     )
     predict.add_argument("--points", type=int, default=91, help="depths to evaluate (91)")
-    predict.add_argument("--csv", type=Path, metavar="FILE", help="write soil,model,depth,force")
-    predict.add_argument("--plot", type=Path, metavar="FILE.png", help="write a figure")
+    add_out(predict, f"{FORCES_CSV} (soil, model, depth_m, force_n) and {FORCES_PNG}")
     predict.set_defaults(run=run_predict)
 
     nfactors = sub.add_parser(
@@ -82,7 +101,7 @@ def register(commands: argparse._SubParsersAction) -> None:
         ),
     )
     fit.add_argument("data", type=Path, metavar="DATA.csv")
-    fit.add_argument("--plot", type=Path, metavar="FILE.png", help="write samples and fit")
+    add_out(fit, f"{FIT_PNG} (samples and fit) and {EMPIRICAL_FILE} (the soil-file block)")
     fit.set_defaults(run=run_fit)
 
     dem = sub.add_parser(
@@ -90,14 +109,20 @@ def register(commands: argparse._SubParsersAction) -> None:
         help="run YADE-DEM: push the spike into a sphere pack (like the paper's Fig. 4)",
         description=(
             "Run YADE-DEM headless (yade -n -x) on the soil's grains and DEM material, push "
-            "the 8 mm × 90 mm spike at 38 mm/s and write the vertical force against depth. "
-            "With --seeds, one packing per seed into the folder OUT (seed_N.csv; those there "
-            "already are kept, so a run resumes), --jobs at a time, and the quadratic fitted "
-            "to them all. Needs the 'yade' program (Debian/Ubuntu: apt-get install yade)."
+            "the 8 mm × 90 mm spike at 38 mm/s and write the vertical force against depth "
+            "into DIR/seed_N.csv. With --seeds, one packing per seed, --jobs at a time, and "
+            "the quadratic fitted to them all; with --resume the packings already in DIR are "
+            f"kept. DIR/{PROFILE_PNG} shows the traces and the fit. Needs the 'yade' program "
+            "(Debian/Ubuntu: apt-get install yade)."
         ),
     )
-    dem.add_argument("soil", metavar="SOIL", help="soil file or shipped name")
-    dem.add_argument("--out", type=Path, required=True, metavar="TRACE.csv|DIR")
+    dem.add_argument("--soil", required=True, metavar="SOIL", help="a soil file or a shipped name")
+    add_out(
+        dem,
+        f"seed_N.csv (a trace per packing), {PROFILE_PNG}",
+        required=True,
+        resume="the packings already there are kept, the others run",
+    )
     dem.add_argument("--seed", type=int, default=1, help="seed of the sphere pack (1)")
     dem.add_argument(
         "--seeds", type=int, nargs="+", metavar="N", help="an ensemble: one packing per seed"
@@ -136,7 +161,6 @@ def register(commands: argparse._SubParsersAction) -> None:
     dem.add_argument(
         "--depth-max", type=float, default=SPIKE_LENGTH_M, metavar="M", help="push depth, m"
     )
-    dem.add_argument("--plot", type=Path, metavar="FILE.png", help="write trace and fit")
     dem.set_defaults(run=run_dem_profile_command)
 
 
@@ -150,24 +174,21 @@ def _dem_ensemble(soil: Soil, args, settings: DemSettings, progress, command: st
     fit = model.quadratic
     peaks = np.array([t.force_n.max() for t in traces])
     walls = [float(t.meta.get("wall_time_s", 0.0)) for t in traces]
-    print(
+    say(
         f"{len(traces)} packings in {args.out} ({time.perf_counter() - began:.0f} s here; "
         f"{np.mean(walls):.0f} s a run in YADE)"
     )
-    print(
-        f"peak force: median {np.median(peaks):.3g} N, range {peaks.min():.3g}–{peaks.max():.3g} N"
+    say(f"peak force: median {np.median(peaks):.3g} N, range {peaks.min():.3g}–{peaks.max():.3g} N")
+    figure = plot_fit(
+        np.concatenate([t.depth_m for t in traces]),
+        np.concatenate([t.force_n for t in traces]),
+        fit,
+        f"YADE-DEM penetration of {soil.name}: {len(traces)} packings",
+        sample_label="YADE traces",
     )
-    print(f"quadratic fit to all: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
-    if args.plot:
-        figure = plot_fit(
-            np.concatenate([t.depth_m for t in traces]),
-            np.concatenate([t.force_n for t in traces]),
-            fit,
-            f"YADE-DEM penetration of {soil.name}: {len(traces)} packings",
-            sample_label="YADE traces",
-        )
-        save_figure(figure, args.plot)
-        print(f"wrote {args.plot}")
+    save_figure(figure, args.out / PROFILE_PNG)
+    say(f"wrote {args.out / PROFILE_PNG}")
+    verdict(f"quadratic fit to all: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
     return 0
 
 
@@ -182,7 +203,7 @@ def run_predict(args: argparse.Namespace) -> int:
     if not 2 <= args.points <= MAX_POINTS:
         raise InputError("--points", None, "points", f"from 2 to {MAX_POINTS} depths")
     depth = np.linspace(0.0, args.depth_max, args.points)
-    pairs = [(soil, name) for soil in _soils(args.soils) for name in args.model or ["preferred"]]
+    pairs = [(soil, name) for soil in _soils(args.soil) for name in args.model or ["preferred"]]
     curves: list[tuple[Soil, str, np.ndarray]] = []
     for soil, name in pairs:
         try:
@@ -190,42 +211,47 @@ def run_predict(args: argparse.Namespace) -> int:
         except InputError as exc:
             if len(pairs) == 1:
                 raise
-            print(f"skipped {soil.name} with {name}: {exc.message}", file=sys.stderr)
+            warn(f"skipped {soil.name} with {name}: {exc.message}")
             continue
         curves.append((soil, model.name, model.force(depth)))
     marks = [args.depth_max * k / 3.0 for k in (1, 2, 3)]
     columns = "".join(f"{f'F({m * 1000:.0f} mm) [N]':>15}" for m in marks)
-    print(f"{'soil':<18}{'model':<13}{'g [m/s²]':>9}{columns}")
+    say(f"{'soil':<18}{'model':<13}{'g [m/s²]':>9}{columns}")
     for soil, name, force in curves:
         values = "".join(f"{np.interp(m, depth, force):15.3f}" for m in marks)
-        print(f"{soil.name:<18}{name:<13}{soil.gravity_m_s2:9.3f}{values}")
-    if args.csv:
-        args.csv.parent.mkdir(parents=True, exist_ok=True)
-        with args.csv.open("w", newline="", encoding="utf-8") as f:
-            writer = csv.writer(f)
-            writer.writerow(["soil", "model", "depth_m", "force_n"])
-            for soil, name, force in curves:
-                writer.writerows(
-                    (soil.name, name, f"{d:.6f}", f"{v:.6f}")
-                    for d, v in zip(depth, force, strict=True)
-                )
-        print(f"wrote {args.csv}")
-    if args.plot:
-        names = list(dict.fromkeys(soil.name for soil, _, _ in curves))
-        lines = [
-            ForceCurve(
-                f"{soil.name} ({name}, g = {soil.gravity_m_s2:.2f} m/s²)",
-                depth,
-                f,
-                STYLES[name],
-                f"C{names.index(soil.name)}",
-            )
-            for soil, name, f in curves
-        ]
-        figure = plot_force_curves(lines, "Predicted soil resistance on an 8 mm spike")
-        save_figure(figure, args.plot)
-        print(f"wrote {args.plot}")
+        say(f"{soil.name:<18}{name:<13}{soil.gravity_m_s2:9.3f}{values}")
+    if args.out:
+        with output_folder(args):
+            _write_predictions(curves, depth, args.out)
+    soils = {soil.name for soil, _, _ in curves}
+    verdict(f"{plural(len(curves), 'force curve')} of {plural(len(soils), 'soil')}")
     return 0
+
+
+def _write_predictions(curves: list[tuple[Soil, str, np.ndarray]], depth, out: Path) -> None:
+    """Write the curves (N against m) as ``out/forces.csv`` and ``out/forces.png``."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["soil", "model", "depth_m", "force_n"])
+    for soil, name, force in curves:
+        writer.writerows(
+            (soil.name, name, f"{d:.6f}", f"{v:.6f}") for d, v in zip(depth, force, strict=True)
+        )
+    say(f"wrote {write_text(out / FORCES_CSV, buffer.getvalue())}")
+    names = list(dict.fromkeys(soil.name for soil, _, _ in curves))
+    lines = [
+        ForceCurve(
+            f"{soil.name} ({name}, g = {soil.gravity_m_s2:.2f} m/s²)",
+            depth,
+            f,
+            STYLES[name],
+            f"C{names.index(soil.name)}",
+        )
+        for soil, name, f in curves
+    ]
+    figure = plot_force_curves(lines, "Predicted soil resistance on an 8 mm spike")
+    save_figure(figure, out / FORCES_PNG)
+    say(f"wrote {out / FORCES_PNG}")
 
 
 def run_nfactors(args: argparse.Namespace) -> int:
@@ -240,12 +266,17 @@ def run_nfactors(args: argparse.Namespace) -> int:
             how = "given"
     except ValueError as exc:
         raise InputError("(arguments)", None, "angles", str(exc)) from None
-    print(f"alpha = {args.alpha:g}°, delta = {args.delta:g}°, phi = {args.phi:g}°")
-    print(f"beta  = {factors.beta_deg:.3f}° ({how}; admissible {lo:.3f}°..{hi:.3f}°)")
-    print(f"N_gamma = {factors.n_gamma:.4f}")
-    print(f"N_q     = {factors.n_q:.4f}")
-    print(f"N_c     = {factors.n_c:.4f}")
-    print(f"N_a     = {factors.n_a:.4f}")
+    say(f"alpha = {args.alpha:g}°, delta = {args.delta:g}°, phi = {args.phi:g}°")
+    say(f"beta  = {factors.beta_deg:.3f}° ({how}; admissible {lo:.3f}°..{hi:.3f}°)")
+    say(f"N_gamma = {factors.n_gamma:.4f}")
+    say(f"N_q     = {factors.n_q:.4f}")
+    say(f"N_c     = {factors.n_c:.4f}")
+    say(f"N_a     = {factors.n_a:.4f}")
+    if quiet():
+        verdict(
+            f"beta {factors.beta_deg:.3f}°: N_gamma {factors.n_gamma:.4f}, N_q "
+            f"{factors.n_q:.4f}, N_c {factors.n_c:.4f}, N_a {factors.n_a:.4f}"
+        )
     return 0
 
 
@@ -257,15 +288,20 @@ def run_fit(args: argparse.Namespace) -> int:
         fit = fit_c1_c2(depth, force)
     except ValueError as exc:
         raise InputError(args.data, None, "depth_m", str(exc)) from None
-    print(f"samples: {fit.samples} with depth > 0 (of {depth.size})")
-    print(f"C1 = {fit.c1_n_m2:.4g} N/m²   {uncertainty_text(fit.se_c1_n_m2)}")
-    print(f"C2 = {fit.c2_n_m:.4g} N/m    {uncertainty_text(fit.se_c2_n_m)}")
-    print(f"R² = {fit.r_squared:.4f}, residual RMS = {fit.rms_n:.4g} N")
-    print()
-    print(fit.yaml_block(), end="")
-    if args.plot:
-        save_figure(plot_fit(depth, force, fit, f"Empirical fit of {args.data.name}"), args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
+    say(f"samples: {fit.samples} with depth > 0 (of {depth.size})")
+    say(f"C1 = {fit.c1_n_m2:.4g} N/m²   {uncertainty_text(fit.se_c1_n_m2)}")
+    say(f"C2 = {fit.c2_n_m:.4g} N/m    {uncertainty_text(fit.se_c2_n_m)}")
+    say(f"R² = {fit.r_squared:.4f}, residual RMS = {fit.rms_n:.4g} N")
+    say()
+    say(fit.yaml_block(), end="")
+    if args.out:
+        with output_folder(args):
+            plot = args.out / FIT_PNG
+            save_figure(plot_fit(depth, force, fit, f"Empirical fit of {args.data.name}"), plot)
+            block = write_text(args.out / EMPIRICAL_FILE, fit.yaml_block())
+        say(f"wrote {plot}, {block}", file=sys.stderr)  # stdout stays a block to paste
+    if quiet():
+        verdict(f"C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m, R² = {fit.r_squared:.4f}")
     return 0
 
 
@@ -290,15 +326,15 @@ def run_dem_profile_command(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise InputError("--jobs", None, "jobs", "must be at least 1")
     command = "action-templates soil dem-profile " + shlex.join(sys.argv[3:])
-    progress = ProgressBar(f"yade {soil.name}")
-    if args.seeds:
-        return _dem_ensemble(soil, args, settings, progress, command)
-    trace = run_dem_profile(soil, args.out, settings, progress, header={"command": command})
-    fit = trace.fit()
-    print(f"wrote {args.out}: {trace.depth_m.size} samples, {trace.meta.get('spheres')} spheres")
-    print(f"quadratic fit: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
-    print(f"R² = {fit.r_squared:.3f}, residual RMS = {fit.rms_n:.3g} N (discontinuous soil)")
-    if args.plot:
+    progress = progress_bar(f"yade {soil.name}")
+    with output_folder(args):
+        if args.seeds:
+            return _dem_ensemble(soil, args, settings, progress, command)
+        path = args.out / f"seed_{args.seed}.csv"
+        trace = run_dem_profile(soil, path, settings, progress, header={"command": command})
+        fit = trace.fit()
+        say(f"wrote {path}: {trace.depth_m.size} samples, {trace.meta.get('spheres')} spheres")
+        say(f"R² = {fit.r_squared:.3f}, residual RMS = {fit.rms_n:.3g} N (discontinuous soil)")
         figure = plot_fit(
             trace.depth_m,
             trace.force_n,
@@ -306,6 +342,7 @@ def run_dem_profile_command(args: argparse.Namespace) -> int:
             f"YADE-DEM penetration of {soil.name} (seed {args.seed})",
             sample_label="YADE trace",
         )
-        save_figure(figure, args.plot)
-        print(f"wrote {args.plot}")
+        save_figure(figure, args.out / PROFILE_PNG)
+        say(f"wrote {args.out / PROFILE_PNG}")
+    verdict(f"quadratic fit: C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m")
     return 0

@@ -4,15 +4,19 @@ from __future__ import annotations
 
 import argparse
 import statistics
+from contextlib import ExitStack
 from pathlib import Path
 
-from ..errors import PlanningError
+from ..errors import InputError, PlanningError
 from ..execution.events import Event, PlanReady, StepFinished
 from ..execution.interrupts import Interrupted, interruptible
-from ..execution.outputs import check_output_file
 from ..execution.single import SingleResult, deploy_one
-from ..soil.parameters import resolve_soil
-from ..templates.registry import load_registry, validate_files
+from ..soil.parameters import Soil, resolve_soil
+from ..templates.registry import Registry, load_registry, validate_files
+from .common import add_out, detail, output_folder, plural, quiet, say, verdict
+
+#: The recording deploy-one writes into its --out folder.
+RECORDING = "recording.rrd"
 
 
 def add_templates_option(parser: argparse.ArgumentParser) -> None:
@@ -50,12 +54,17 @@ def register(commands: argparse._SubParsersAction) -> None:
     add_templates_option(listing)
     listing.set_defaults(run=run_list)
     show = sub.add_parser("show", help="one template in full")
-    show.add_argument("name")
+    show.add_argument("name", help="the template's name (templates list names them all)")
     add_templates_option(show)
     show.set_defaults(run=run_show)
     check = sub.add_parser(
         "validate",
         help="check template files or folders: YAML, schema, predicates, process models",
+        description=(
+            "Check each file, and each folder's Action Templates, against the shipped and "
+            "your registry; the first mistake is printed as file:line: field: message (exit "
+            "2), as is a folder that holds no Action Template."
+        ),
     )
     check.add_argument("paths", nargs="+", type=Path, metavar="PATH")
     add_templates_option(check)
@@ -70,7 +79,7 @@ def register(commands: argparse._SubParsersAction) -> None:
             "release and check the tilt. Every postcondition is verified by sensing."
         ),
     )
-    one.add_argument("--soil", required=True, metavar="SOIL", help="soil file or shipped name")
+    one.add_argument("--soil", required=True, metavar="SOIL", help="a soil file or a shipped name")
     one.add_argument("--end-effector", choices=("docking", "hand"), default="docking")
     one.add_argument("--seed", type=int, default=0, help="seed of the soil, IMU and hand (0)")
     one.add_argument(
@@ -83,76 +92,104 @@ def register(commands: argparse._SubParsersAction) -> None:
     one.add_argument(
         "--goal", action="append", default=[], metavar="FACT", help="an extra goal fact"
     )
-    one.add_argument(
-        "--record",
-        type=Path,
-        metavar="FILE.rrd",
-        help="write a rerun recording of the run(s); open it with 'rerun FILE.rrd'",
+    add_out(
+        one, f"{RECORDING}, a rerun recording of the run(s) (open with 'rerun DIR/{RECORDING}')"
     )
     add_templates_option(one)
     one.set_defaults(run=run_deploy_one)
 
 
+def table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> list[str]:
+    """Return the lines of a table whose columns are as wide as their widest cell (two
+    spaces between columns, the last one not padded)."""
+    widths = [max(len(cell) for cell in column) for column in zip(header, *rows, strict=True)]
+    return [
+        "  ".join(cell.ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+        for row in (header, *rows)
+    ]
+
+
 def run_list(args: argparse.Namespace) -> int:
-    """Print every template."""
+    """Print every template, a row each, in columns sized to their content."""
     registry = load_registry(args.templates, args.models)
-    print(f"{'template':<24}{'object':<10}{'parameters':<40}process model")
-    for template in sorted(
-        registry.templates.values(), key=lambda t: (t.header.object_class, t.name)
-    ):
-        params = ", ".join(f"{p.name}: {p.type}" for p in template.header.parameters)
-        print(
-            f"{template.name:<24}{template.header.object_class:<11}{params:<34}{template.model_path}"
+    templates = sorted(registry.templates.values(), key=lambda t: (t.header.object_class, t.name))
+    rows = [
+        (
+            t.name,
+            t.header.object_class,
+            ", ".join(f"{p.name}: {p.type}" for p in t.header.parameters),
+            t.model_path,
         )
+        for t in templates
+    ]
+    for line in table(("template", "object", "parameters", "process model"), rows):
+        say(line)
+    classes = {t.header.object_class for t in templates}
+    owners = plural(len(classes), "object class", "object classes")
+    verdict(f"{plural(len(templates), 'template')} of {owners}")
     return 0
 
 
 def run_show(args: argparse.Namespace) -> int:
-    """Print one template in full."""
+    """Print one template in full; an unknown name is a bad argument (exit 2)."""
     registry = load_registry(args.templates, args.models)
-    try:
-        template = registry.template(args.name)
-    except KeyError as exc:
-        raise PlanningError(str(exc.args[0])) from None
+    if args.name not in registry.templates:
+        known = ", ".join(sorted(registry.templates))
+        raise InputError(
+            "(arguments)", None, "name", f"no template named {args.name!r} (known: {known})"
+        )
+    template = registry.template(args.name)
     header = template.header
-    print(f"{template.name} (object class {header.object_class}) — {template.path}")
+    verdict(f"{template.name} (object class {header.object_class}) — {template.path}")
     if template.description:
-        print(f"  {template.description}")
-    print("  parameters:    " + ", ".join(f"{p.name}: {p.type}" for p in header.parameters))
-    print("  preconditions: " + ", ".join(str(lit) for lit in header.preconditions))
-    print("  adds:          " + ", ".join(str(lit) for lit in header.add))
-    print("  deletes:       " + ", ".join(str(lit) for lit in header.delete))
-    print(f"  process model: {template.model_path} {template.model_parameters}")
-    print("  postconditions: " + ", ".join(c.text for c in template.postconditions))
+        say(f"  {template.description}")
+    say("  parameters:    " + ", ".join(f"{p.name}: {p.type}" for p in header.parameters))
+    say("  preconditions: " + ", ".join(str(lit) for lit in header.preconditions))
+    say("  adds:          " + ", ".join(str(lit) for lit in header.add))
+    say("  deletes:       " + ", ".join(str(lit) for lit in header.delete))
+    say(f"  process model: {template.model_path} {template.model_parameters}")
+    say("  postconditions: " + ", ".join(c.text for c in template.postconditions))
     if header.failure_add or header.failure_delete:
-        print(
+        say(
             "  on failure:    adds "
             + (", ".join(str(x) for x in header.failure_add) or "nothing")
             + "; deletes "
             + (", ".join(str(x) for x in header.failure_delete) or "nothing")
         )
+    detail(f"  cost:          {header.cost}")
     return 0
 
 
 def run_validate(args: argparse.Namespace) -> int:
-    """Validate files; the first mistake is reported as ``file:line: field: message``."""
-    for name in validate_files(args.paths, args.templates, args.models):
-        print(f"ok: {name}")
+    """Validate files and folders; the first mistake is reported as ``file:line: field:
+    message``, a folder without an Action Template as well (exit 2)."""
+    names = validate_files(args.paths, args.templates, args.models)
+    for folder in (path for path in args.paths if path.is_dir()):
+        if not validate_files([folder], args.templates, args.models):
+            raise InputError(
+                folder, None, "templates", "holds no Action Template (YAML of kind action_template)"
+            )
+    for name in names:
+        say(f"ok: {name}")
+    if quiet():
+        verdict(f"ok: {', '.join(names)}")
     return 0
 
 
 def _print_step(event: Event) -> None:
+    """Print the plan, then each step with what it measured (and, verbose, its times)."""
     if isinstance(event, PlanReady):
-        print("plan: " + " → ".join(event.steps))
+        say("plan: " + " → ".join(event.steps))
     elif isinstance(event, StepFinished):
         result = event.result
-        verdict = "ok" if result.ok else "FAILED"
+        outcome = "ok" if result.ok else "FAILED"
         values = ", ".join(f"{k} {v:.3g}" for k, v in result.measurements.items())
-        print(f"  {result.index + 1}. {result.action:<38} {verdict:<6} {result.message}")
+        say(f"  {result.index + 1}. {result.action:<38} {outcome:<6} {result.message}")
         if values:
-            print(f"       measured: {values}")
+            say(f"       measured: {values}")
         for check in result.failed:
-            print(f"       postcondition failed: {check}")
+            say(f"       postcondition failed: {check}")
+        detail(f"       sim {result.sim_time_s:.2f} s, wall {result.wall_time_s:.2f} s")
 
 
 def run_deploy_one(args: argparse.Namespace) -> int:
@@ -162,8 +199,35 @@ def run_deploy_one(args: argparse.Namespace) -> int:
         raise PlanningError("--seeds must be at least 1")
     results: list[SingleResult] = []
     registry = load_registry(args.templates, args.models)
-    if args.record:
-        check_output_file(args.record, "--record")
+    with ExitStack() as folder:
+        if args.out:
+            folder.enter_context(output_folder(args))
+        args.record = args.out / RECORDING if args.out else None
+        results = _deploy_seeds(args, soil, registry)
+    tilts = [
+        step.measurements["tilt_deg"]
+        for r in results
+        for step in r.execution.steps
+        if "tilt_deg" in step.measurements
+    ]
+    failures = sum(not r.execution.ok for r in results)
+    if len(results) > 1 and tilts:
+        verdict(
+            f"{args.end_effector}: {len(results)} seeds, {failures} failed; IMU tilt after release "
+            f"min {min(tilts):.2f}°, median {statistics.median(tilts):.2f}°, max {max(tilts):.2f}°"
+        )
+    elif len(results) > 1:
+        verdict(f"{args.end_effector}: {len(results)} seeds, {failures} failed")
+    else:
+        deployed = "deployed" if not failures else "NOT deployed"
+        verdict(f"{soil.name}, {args.end_effector}, seed {args.seed}: {deployed}")
+    return 0 if not failures else 1
+
+
+def _deploy_seeds(args: argparse.Namespace, soil: Soil, registry: Registry) -> list[SingleResult]:
+    """Deploy a geophone per seed, recording into ``args.record`` if set; return the
+    results."""
+    results: list[SingleResult] = []
     observers = [_print_step]
     # rerun takes 0.4 s to import: only a run that records pays it.
     from ..recording.rerun_recorder import RerunRecorder
@@ -176,7 +240,7 @@ def run_deploy_one(args: argparse.Namespace) -> int:
     with interruptible():
         try:
             for seed in range(args.seed, args.seed + args.seeds):
-                print(f"== {soil.name}, {args.end_effector}, seed {seed}")
+                say(f"== {soil.name}, {args.end_effector}, seed {seed}")
                 result = deploy_one(
                     soil,
                     args.end_effector,
@@ -186,7 +250,8 @@ def run_deploy_one(args: argparse.Namespace) -> int:
                     registry=registry,
                 )
                 results.append(result)
-                print("deployed" if result.execution.ok else "NOT deployed")
+                if args.seeds > 1:
+                    say("deployed" if result.execution.ok else "NOT deployed")
         except Interrupted as exc:  # the recording keeps the seeds run so far
             kept = f"; the recording so far is {args.record}" if recorder else ""
             exc.detail = f"in seed {seed} ({len(results)} of {args.seeds} done){kept}"
@@ -194,17 +259,5 @@ def run_deploy_one(args: argparse.Namespace) -> int:
         finally:
             if recorder is not None:
                 recorder.close()
-                print(f"wrote {args.record}")
-    tilts = [
-        step.measurements["tilt_deg"]
-        for r in results
-        for step in r.execution.steps
-        if "tilt_deg" in step.measurements
-    ]
-    if len(results) > 1 and tilts:
-        failures = sum(not r.execution.ok for r in results)
-        print(
-            f"{args.end_effector}: {len(results)} seeds, {failures} failed; IMU tilt after release "
-            f"min {min(tilts):.2f}°, median {statistics.median(tilts):.2f}°, max {max(tilts):.2f}°"
-        )
-    return 0 if all(r.execution.ok for r in results) else 1
+                say(f"wrote {args.record}")
+    return results

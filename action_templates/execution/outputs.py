@@ -2,13 +2,14 @@
 
 An output folder is checked before any work: a path that exists and is not a folder, a
 folder that cannot be created or written, one with too little free space, and one that is
-not empty (unless forced) are refused as input errors naming the path. While a run writes
-into it, the folder is locked, so a second run into the same folder is refused too (a lock
-left by a killed run holds nothing and does not count). Every
-file is written under a fresh temporary name beside its final one and then renamed onto it
-(``os.replace``): a run killed while writing leaves the old file or the new one, never a
-truncated one, and a symbolic link planted at the final name is replaced, not followed.
-Names that come from files (a layout's ``name``) must be one plain path component.
+not empty (unless forced, or resumed by a command that continues its work there) are
+refused as input errors naming the path. While a run writes into it, the folder is locked,
+so a second run into the same folder is refused too (a lock left by a killed run holds
+nothing and does not count). Every file is written under a fresh temporary name beside its
+final one and then renamed onto it (``os.replace``): a run killed while writing leaves the
+old file or the new one, never a truncated one, and a symbolic link planted at the final
+name is replaced, not followed. Names that come from files (a layout's ``name``) must be
+one plain path component.
 """
 
 from __future__ import annotations
@@ -45,19 +46,21 @@ class OutputFolder:
     """A checked, locked output folder; use as a context manager (the lock is released on
     exit)."""
 
-    def __init__(self, path: Path, force: bool = False, option: str = "--out") -> None:
+    def __init__(
+        self,
+        path: Path,
+        force: bool = False,
+        option: str = "--out",
+        how: str = "--force to overwrite",
+    ) -> None:
+        """Check and lock ``path``; one that is not empty is refused unless ``force``
+        (the message offers ``how``: the option that allows it)."""
         self.path = Path(path)
         self.option = option
         try:
             if self.path.exists() and not self.path.is_dir():
                 raise _cannot(self.path, option, "exists and is not a folder")
-            left = self.path.is_dir() and any(p.name != LOCK_NAME for p in self.path.iterdir())
-            if left and not force:
-                raise _cannot(
-                    self.path,
-                    option,
-                    "is not empty: choose another folder, or --force to overwrite",
-                )
+            check_empty(self.path, force, option, how)
             self.path.mkdir(parents=True, exist_ok=True)
             check_writable(self.path, option)
             self._lock = os.open(self.path / LOCK_NAME, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW)
@@ -81,6 +84,20 @@ class OutputFolder:
             (self.path / LOCK_NAME).unlink(missing_ok=True)
             os.close(self._lock)
             self._lock = -1
+
+
+def holds_files(folder: Path) -> bool:
+    """Return whether ``folder`` is a folder holding anything besides a run's lock."""
+    return folder.is_dir() and any(p.name != LOCK_NAME for p in folder.iterdir())
+
+
+def check_empty(
+    folder: Path, allowed: bool, option: str = "--out", how: str = "--force to overwrite"
+) -> None:
+    """Raise :class:`InputError` if ``folder`` holds files, unless ``allowed`` (the message
+    offers ``how``: the option that allows it)."""
+    if not allowed and holds_files(folder):
+        raise _cannot(folder, option, f"is not empty: choose another folder, or {how}")
 
 
 def check_writable(folder: Path, option: str) -> None:

@@ -1,0 +1,129 @@
+"""What every command shares: how much it prints, its output folder, its progress display.
+
+``--quiet`` prints only errors and the final one-line verdict; the default adds what a run
+did (a line a step or a station, the files written); ``--verbose`` adds each step's detail
+(its measurements, checks and times). Errors always go to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..execution.outputs import OutputFolder, check_empty
+from ..progress import ProgressBar
+
+QUIET, NORMAL, VERBOSE = 0, 1, 2
+_level = NORMAL
+
+
+def add_verbosity(parser: argparse.ArgumentParser) -> None:
+    """Add ``--quiet`` and ``--verbose`` to a command."""
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="print only errors and the final one-line verdict (no progress)",
+    )
+    group.add_argument(
+        "-v", "--verbose", action="store_true", help="print each step's detail as well"
+    )
+
+
+def set_verbosity(args: argparse.Namespace) -> None:
+    """Take the level from a command's parsed ``--quiet``/``--verbose``."""
+    global _level
+    _level = QUIET if args.quiet else VERBOSE if args.verbose else NORMAL
+
+
+def quiet() -> bool:
+    """Return whether the command runs under ``--quiet``."""
+    return _level == QUIET
+
+
+def say(text: str = "", **kwargs) -> None:
+    """Print ``text`` to stdout unless quiet."""
+    if _level >= NORMAL:
+        print(text, **kwargs)
+
+
+def detail(text: str) -> None:
+    """Print ``text`` to stdout under ``--verbose`` only."""
+    if _level >= VERBOSE:
+        print(text)
+
+
+def verdict(text: str) -> None:
+    """Print the command's final one-line verdict to stdout, even when quiet."""
+    print(text, flush=True)
+
+
+def warn(text: str) -> None:
+    """Print ``warning: text`` to stderr unless quiet."""
+    if _level >= NORMAL:
+        print(f"warning: {text}", file=sys.stderr)
+
+
+def progress_bar(label: str) -> ProgressBar:
+    """Return a progress display on stderr that stays silent when quiet."""
+    return ProgressBar(label, quiet=quiet())
+
+
+def plural(count: int, noun: str, nouns: str | None = None) -> str:
+    """Return ``1 receiver``, ``3 receivers`` (``nouns`` for an irregular plural)."""
+    return f"{count} {noun if count == 1 else nouns or noun + 's'}"
+
+
+def add_out(
+    parser: argparse.ArgumentParser,
+    files: str,
+    default: str | None = None,
+    required: bool = False,
+    resume: str | None = None,
+) -> None:
+    """Add ``--out DIR`` (its files named in the help) and ``--force``, or ``--resume``
+    when a command continues the work already in its folder (``resume`` says how)."""
+    where = f" (default {default})" if default else ""
+    parser.add_argument(
+        "--out",
+        type=Path,
+        required=required,
+        metavar="DIR",
+        help=f"output folder{where}, written: {files}",
+    )
+    if resume:
+        parser.add_argument(
+            "--resume",
+            action="store_true",
+            help=f"continue in an output folder that is not empty: {resume}",
+        )
+    else:
+        parser.add_argument(
+            "--force",
+            action="store_true",
+            help="write into an output folder that is not empty (its files replaced)",
+        )
+
+
+def _allowed(args: argparse.Namespace) -> tuple[bool, str]:
+    """Return whether the command may write into a folder that is not empty, and the option
+    that would allow it."""
+    if hasattr(args, "resume"):
+        return args.resume, "--resume to continue"
+    return args.force, "--force to overwrite"
+
+
+def output_folder(args: argparse.Namespace, out: Path | None = None) -> OutputFolder:
+    """Return the checked, locked ``--out`` folder (or ``out``), refused when not empty
+    unless ``--force`` or ``--resume``."""
+    allowed, how = _allowed(args)
+    return OutputFolder(out or args.out, allowed, how=how)
+
+
+def check_fresh(args: argparse.Namespace, out: Path) -> None:
+    """Refuse ``out`` when it is not empty, unless ``--force`` or ``--resume`` (for a
+    command whose own code locks the folder)."""
+    allowed, how = _allowed(args)
+    check_empty(out, allowed, how=how)
