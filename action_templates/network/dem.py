@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 Vector = NDArray[np.float64]
-XY = tuple[float, float]
+XY = tuple[float, float]  # a point or a size (m), east then north
 INSTALL = "pip install 'action-templates[terrain]'"
 #: Band units taken as metres (an empty unit is taken as metres too).
 METRE_UNITS = frozenset({"", "m", "metre", "meter", "metres", "meters"})
@@ -63,7 +63,6 @@ class Dem:
     of its upper-left corner and its pixel size (m)."""
 
     path: Path
-    crs: str
     columns: int
     rows: int
     left: float  # easting of the raster's west edge, m
@@ -195,4 +194,4 @@ def open_dem(path: Path) -> Dem:
             raise DemError(
                 f"a DEM needs 2 × 2 pixels at least; it has {dataset.width} × {dataset.height}"
             )
-        return Dem(path, crs.to_string(), dataset.width, dataset.height, c, f, (a, -e))
+        return Dem(path, dataset.width, dataset.height, c, f, (a, -e))

@@ -58,9 +58,8 @@ from ..yamlio import (
     load_schema,
     validate,
 )
-from .dem import AreaError, DemError, HeightGrid, open_dem
+from .dem import XY, AreaError, DemError, HeightGrid, open_dem
 
-XY = tuple[float, float]
 STATION_VARIABLE = "s"  # the variable of a station goal: the receiver's site object
 GOAL_FIELDS = ("station_goals", "goals")
 #: FDSN codes: a station 1–5 characters A–Z, 0–9; a network 1–2.
