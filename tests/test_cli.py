@@ -50,7 +50,7 @@ def test_every_command_takes_quiet_and_verbose_and_writes_only_into_out_dir():
                 assert option == "--out" and action.metavar == "DIR", (name, option)
         if "--out" in options:
             assert {"--force", "--resume"} & set(options), name  # a non-empty --out needs one
-            assert "written:" in options["--out"].help  # the files it holds, by name
+            assert "into this folder" in options["--out"].help  # and its files, by name
 
 
 def test_a_soil_is_named_one_way():

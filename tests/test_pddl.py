@@ -162,7 +162,7 @@ def test_the_written_pddl_round_trips_through_the_default_reader_and_fast_downwa
     shortcuts = pytest.importorskip("unified_planning.shortcuts")
     engines = pytest.importorskip("unified_planning.engines")
     layout = WORLDS_DIR / "mars_jezero_array.yaml"
-    assert main(["plan", str(layout), "--pddl", str(tmp_path / "pddl")]) == 0
+    assert main(["plan", str(layout), "--out", str(tmp_path / "pddl")]) == 0
     capsys.readouterr()
     shortcuts.get_environment().credits_stream = None
     problem = io.PDDLReader().parse_problem(

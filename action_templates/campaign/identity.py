@@ -57,7 +57,7 @@ def campaign_identity(trials: Sequence[InsertionTrial | NetworkTrial]) -> dict[s
         }
     insertions = [t for t in trials if isinstance(t, InsertionTrial)]
     return {
-        "command": "campaign --insertion",
+        "command": "campaign --soil",
         "soil": Path(first.soil_path).stem,
         "soil_file": str(Path(first.soil_path).resolve()),
         "soil_sha256": _sha256(first.soil_path),

@@ -91,7 +91,7 @@ def add_out(
         type=Path,
         required=required,
         metavar="DIR",
-        help=f"output folder{where}, written: {files}",
+        help=f"write {files} into this folder{where}",
     )
     if resume:
         parser.add_argument(

@@ -158,7 +158,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     ident.add_argument(
         "--noise", type=float, default=0.0, metavar="N", help="force-sensor noise σ in N (0)"
     )
-    add_out(ident, f"{EMPIRICAL_FILE}, the identified soil-file block")
+    add_out(ident, f"{EMPIRICAL_FILE} (the identified soil-file block)")
     _add_plant_arguments(ident)
     ident.set_defaults(run=run_identify)
 

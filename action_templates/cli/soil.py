@@ -119,7 +119,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     dem.add_argument("--soil", required=True, metavar="SOIL", help="a soil file or a shipped name")
     add_out(
         dem,
-        f"seed_N.csv (a trace per packing), {PROFILE_PNG}",
+        f"seed_N.csv (a trace per packing) and {PROFILE_PNG}",
         required=True,
         resume="the packings already there are kept, the others run",
     )
