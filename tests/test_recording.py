@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from action_templates.bodies import FLANGE_OFFSET_M, GeophoneGeometry
 from action_templates.execution.events import CameraView, Motion, RunDone
 from action_templates.execution.network import MAST_VIEW_PX, deploy_network
 from action_templates.network.layout import load_layout
@@ -18,6 +19,7 @@ from action_templates.paths import WORLDS_DIR
 from action_templates.planning.planner import plan_network
 from action_templates.recording.readback import (
     entity_paths,
+    frames_at,
     read_columns,
     read_series,
     read_static,
@@ -90,6 +92,13 @@ def test_the_spike_is_seen_going_in(recorded):
     )
     assert len(z) >= insert.sim_time_s * TAPE_RATE_HZ - 1
     assert z[0] - z[-1] == pytest.approx(station.true_depth_m, abs=0.003)
+    # The arm's recorded chain (rover, mount, seven joints) holds the recorded geophone:
+    # the flange on link 7 meets the docking face on the housing.
+    end = max(t for t, s in zip(pose["time_s"], pose["step"], strict=True) if s == insert.index + 1)
+    frames = frames_at(path, end)
+    flange = frames["arm_7"] @ np.array([0.0, 0.0, FLANGE_OFFSET_M, 1.0])
+    face = frames["g1"] @ np.array([0.0, 0.0, GeophoneGeometry().dock_face_z, 1.0])
+    assert np.linalg.norm(flange[:3] - face[:3]) < 0.005
 
 
 def test_each_station_has_its_own_series_tilt_and_camera_view(recorded):

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 from rerun.chunk import RrdReader
 
+from ..control.geometry import quat_to_matrix
+
 #: The run's simulated clock (a duration timeline) and the step number (a sequence).
 TIMELINE = "sim_time"
 STEP_TIMELINE = "step"
@@ -90,3 +92,43 @@ def read_static(path: Path, component: str) -> dict[str, list]:
 def recording_ids(path: Path) -> list[tuple[str, str]]:
     """Return the (application id, recording id) of every recording in a file."""
     return [(r.application_id, r.recording_id) for r in RrdReader(str(path)).recordings()]
+
+
+def latest(rows: dict, time_s: float):
+    """Return the last value of ``rows`` (from :func:`read_columns`) logged at or before
+    ``time_s``, as the viewer shows it then (the first value before it was logged)."""
+    index = int(np.searchsorted(rows["time_s"], time_s, side="right")) - 1
+    return rows["values"][max(index, 0)]
+
+
+def transform(translation, quaternion) -> np.ndarray:
+    """Return the 4 × 4 transform of a translation (m) and quaternion (x, y, z, w)."""
+    m = np.eye(4)
+    m[:3, :3] = quat_to_matrix(np.asarray(quaternion, dtype=float))
+    m[:3, 3] = translation
+    return m
+
+
+def frames_at(path: Path, time_s: float) -> dict[str, np.ndarray]:
+    """Return world transforms (4 × 4, m) at ``time_s`` composed along the recording's
+    transform tree: ``rover`` (its base), ``arm_0`` … ``arm_7`` (the arm's link frames),
+    and every geophone's housing by its name."""
+    translations = read_columns(path, "Transform3D:translation")
+    quaternions = read_columns(path, "Transform3D:quaternion")
+    mount = transform(
+        read_static(path, "Transform3D:translation")["/world/arm/mount"][0],
+        read_static(path, "Transform3D:quaternion")["/world/arm/mount"][0],
+    )
+
+    def at(entity: str) -> np.ndarray:
+        return transform(latest(translations[entity], time_s), latest(quaternions[entity], time_s))
+
+    frames = {"rover": at("/world/rover/pose")}
+    frames["arm_0"] = link = frames["rover"] @ mount
+    for j in range(1, 8):
+        link = link @ at(f"/world/arm/joints/lbr_iiwa_joint_{j}")
+        frames[f"arm_{j}"] = link
+    for entity in translations:
+        if entity.startswith("/world/geophones/") and entity.endswith("/pose"):
+            frames[entity.split("/")[3]] = at(entity)
+    return frames
