@@ -285,7 +285,7 @@ class SoilPlant:
         position, orientation = pybullet.getBasePositionAndOrientation(body, client)
         linear, angular = pybullet.getBaseVelocity(body, client)
         report = state.report
-        soil_reaction(np.array(position + orientation + linear + angular), *self._kernel_arguments)
+        soil_reaction(position, orientation, linear, angular, *self._kernel_arguments)
         if report[ACTED]:
             numbers = report.tolist()
             world = pybullet.WORLD_FRAME
@@ -309,7 +309,10 @@ def _cross(a, b):
 
 @numba.njit(cache=True, error_model="numpy")
 def soil_reaction(
-    motion,
+    position,
+    orientation,
+    linear,
+    angular,
     constants,
     law,
     layers,
@@ -320,8 +323,9 @@ def soil_reaction(
 ):
     """Compute one step of the soil's action on the spike (module doc) into ``report``.
 
-    Takes the housing's ``motion``: position (m), quaternion (x, y, z, w), linear and
-    angular velocity (m/s, rad/s), 13 numbers; the truth ``law`` (depths over forces), the
+    Takes the housing's motion as PyBullet gives it, tuples (typed by numba in a third of
+    the time an array built from them takes): position (m), quaternion (x, y, z, w), linear
+    and angular velocity (m/s, rad/s); the truth ``law`` (depths over forces), the
     ``layers`` (:data:`LAYER_DEPTH` …), the ``rocks`` (:data:`ROCK_OFFSET` …); updates the
     soil's ``memory`` (the layers' gaps in it), the rocks' centres and which still ``hold``.
     """
@@ -329,8 +333,6 @@ def soil_reaction(
     layer_stiffness = layers[LAYER_STIFFNESS]
     layer_ultimate = layers[LAYER_ULTIMATE]
     gaps = memory[GAPS:]
-    position, orientation = motion[0:3], motion[3:7]
-    linear, angular = motion[7:10], motion[10:13]
     c = constants
     qx, qy, qz, qw = orientation
     axis = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))
