@@ -9,6 +9,7 @@ trials or insertions done so far.
 
 from __future__ import annotations
 
+import shutil
 import sys
 import time
 from typing import TextIO
@@ -69,8 +70,9 @@ class ProgressBar:
         else:
             left = "time left unknown"
         text = f"{self.label} {phase:<8} [{bar}] {percent:3d}%  {duration_text(elapsed)}, {left}"
-        if self._tty:
+        if self._tty:  # cut to the terminal's width: a wrapped line cannot be rewritten
             text += f"  {note}" if note else ""
+            text = text[: shutil.get_terminal_size().columns - 1]
             self.stream.write("\r" + text.ljust(self._drawn))
             self._drawn = len(text)
             if phase in FINAL_PHASES:

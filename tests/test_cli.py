@@ -210,8 +210,9 @@ class _Terminal(io.StringIO):
 
 
 def test_the_progress_line_estimates_the_time_left(monkeypatch):
-    clock = iter([0.0, 10.0, 20.0, 30.0])
+    clock = itertools.count(0.0, 10.0)  # s, one tick a call
     monkeypatch.setattr(progress.time, "monotonic", lambda: next(clock))
+    monkeypatch.setenv("COLUMNS", "200")
     terminal = _Terminal()
     bar = ProgressBar("deploy", terminal)
     bar("trials", 0.25, "step 3: insert")
@@ -224,6 +225,10 @@ def test_the_progress_line_estimates_the_time_left(monkeypatch):
     assert "10 s, 30 s left  step 3: insert" in first
     assert "20 s, 20 s left" in second and len(second) >= len(first)  # the old line covered
     assert progress.duration_text(185) == "3 min 05 s"
+    monkeypatch.setenv("COLUMNS", "40")  # a narrow terminal: the line is cut, never wrapped
+    narrow = _Terminal()
+    ProgressBar("deploy", narrow)("trials", 0.5, "step 3: insert(rover, g1, site_G1)")
+    assert len(narrow.getvalue()) == len("\r") + 39
 
 
 def test_progress_off_a_terminal_is_plain_lines_and_quiet_is_nothing():

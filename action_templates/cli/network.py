@@ -390,7 +390,8 @@ def _step_lines(total: int, bar: ProgressBar):
 
     def show(event: Event) -> None:
         if isinstance(event, StepFinished):
-            bar.clear()
+            if sys.stdout.isatty():  # the lines below would run into the progress line
+                bar.clear()
             result = event.result
             outcome = "ok" if result.ok else "FAILED"
             count = (
