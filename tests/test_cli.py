@@ -306,3 +306,20 @@ def test_campaign_progress_and_resume(tmp_path, capsys):
     assert main([*args, "--resume", "--quiet"]) == 0  # nothing left to run
     captured = capsys.readouterr()
     assert captured.err == "" and captured.out.count("\n") == 1
+
+
+def test_experiment_progress_runs_over_the_whole_suite(tmp_path, capsys):
+    args = ["experiment", "--soil", "clay_particles", "--soil", "martian_simulant"]
+    args += ["--controllers", "impedance_ff", "--depth-mm", "90", "--out", str(tmp_path / "e")]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert lines[0].startswith("experiment clay_particles/impedance_ff/90 mm [")
+    assert any(line.startswith("experiment martian_simulant/") for line in lines)
+    percents = [int(m.group(1)) for line in lines for m in [re.search(r"\] +(\d+)%", line)]]
+    assert percents == sorted(percents) and percents[-1] == 100  # one bar over both soils
+    assert lines[-1].startswith("experiment done ")
+    assert captured.out.endswith(f"experiment: 2 insertions in 2 soils ({tmp_path / 'e'})\n")
+    assert main([*args[:-1], str(tmp_path / "quiet"), "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and captured.out.count("\n") == 1
