@@ -32,12 +32,12 @@ from action_templates.templates.registry import load_registry
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    """Deploy the Apollo line's first receiver on a small flat terrain, recorded; return
-    the run, the recording, and every event the run emitted."""
+    """Deploy the Apollo line's first two receivers (3 and 49 m out) on a flat terrain,
+    recorded; return the run, the recording, and every event the run emitted."""
     folder = tmp_path_factory.mktemp("recording")
     data = yaml.safe_load((WORLDS_DIR / "apollo14_ase.yaml").read_text())
-    data["receivers"] = data["receivers"][:1]
-    data["world"]["terrain"].update({"size_m": [20, 10], "rocks": 0, "craters": 0})
+    data["receivers"] = data["receivers"][:2]
+    data["world"]["terrain"].update({"size_m": [60, 10], "rocks": 0, "craters": 0})
     layout_path = folder / "one.yaml"
     layout_path.write_text(yaml.safe_dump(data, sort_keys=False))
     layout = load_layout(layout_path)
@@ -104,27 +104,34 @@ def test_the_spike_is_seen_going_in(recorded):
 def test_each_station_has_its_own_series_tilt_and_camera_view(recorded):
     run, path, events = recorded
     series = read_series(path)
-    depth = series["/insertion/G1/depth/measured"][1]
-    assert abs(depth.max() - run.stations["G1"].depth_m) < 0.003
-    assert "/insertion/G1/force/soil" in series and "/tilt/G1/imu_deg" in series
-    assert not any(p.startswith("/insertion/depth") for p in series)
+    assert not any(p.startswith(("/insertion/depth", "/insertion/force")) for p in series)
+    spans = []
+    for name in ("G1", "G2"):
+        times, depth = series[f"/insertion/{name}/depth/measured"]
+        assert abs(depth.max() - run.stations[name].depth_m) < 0.003
+        assert f"/insertion/{name}/force/soil" in series and f"/tilt/{name}/imu_deg" in series
+        spans.append((times.min(), times.max()))
+    assert spans[0][1] < spans[1][0]  # each station's path holds its own insertion only
     views = [e for e in events if isinstance(e, CameraView)]
-    assert [v.station for v in views] == ["G1"]  # one per site
+    assert [v.station for v in views] == ["G1", "G2"]  # one per site
     assert views[0].image.shape == (MAST_VIEW_PX[1], MAST_VIEW_PX[0], 3)
     assert views[0].image.min() < 200  # something other than the white sky is in view
     images = read_columns(path, "EncodedImage:media_type")
-    assert list(images) == ["/camera/G1"] and len(images["/camera/G1"]["time_s"]) == 1
-    drive = next(r for r in run.steps if r.template == "drive_to")
-    assert images["/camera/G1"]["step"][0] == drive.index + 1
+    assert sorted(images) == ["/camera/G1", "/camera/G2"]
+    drives = [r.index + 1 for r in run.steps if r.template == "drive_to"]
+    for rows in images.values():
+        assert len(rows["time_s"]) == 1 and rows["step"][0] in drives
 
 
 def test_a_station_appears_as_built_only_once_it_is_done(recorded):
     run, path, _ = recorded
-    station = run.stations["G1"]
-    for entity in ("/world/as_built/G1", "/world/source_receiver/G1"):
-        component = "Points3D:positions" if "as_built" in entity else "LineStrips3D:strips"
-        rows = read_columns(path, component)[entity]
-        assert rows["time_s"].tolist() == pytest.approx([station.deployed_s], abs=1e-6)
+    points = read_columns(path, "Points3D:positions")
+    strips = read_columns(path, "LineStrips3D:strips")
+    for name in ("G1", "G2"):
+        done = run.stations[name].deployed_s
+        for rows in (points[f"/world/as_built/{name}"], strips[f"/world/source_receiver/{name}"]):
+            assert rows["time_s"].tolist() == pytest.approx([done], abs=1e-6)
+    assert run.stations["G1"].deployed_s < run.stations["G2"].deployed_s
     static = read_static(path, "Points3D:positions")
     assert "/world/planned" in static and not any("as_built" in p for p in static)
 

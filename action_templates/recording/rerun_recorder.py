@@ -87,6 +87,7 @@ class RerunRecorder:
         self.robots = RobotDrawing(self.stream, TIMELINE, STEP_TIMELINE)
         self.stations: list[str] = []  # in the order the blueprint shows them
         self._station_of_step: dict[int, str] = {}
+        self._station_by_object: dict[str, str] = {}  # a network's geophones and sites
         self._step = 0
 
     def __enter__(self) -> RerunRecorder:
@@ -127,14 +128,9 @@ class RerunRecorder:
     def _station(self, arguments) -> str:
         """Return the station a step works for: a network's by the geophone or site it
         names last, else the geophone it binds (``g``), else ``run``."""
-        if self.plan is not None:
-            by_object = {}
-            for placed in self.plan.receivers:
-                by_object[self.plan.assignment[placed.name]] = placed.name
-                by_object[site_object(placed.name)] = placed.name
-            for name in reversed(list(arguments.values())):
-                if name in by_object:
-                    return by_object[name]
+        for name in reversed(list(arguments.values())):
+            if name in self._station_by_object:
+                return self._station_by_object[name]
         return arguments.get("g", "run")
 
     def _shown(self, station: str) -> str:
@@ -150,6 +146,9 @@ class RerunRecorder:
         if getattr(event.plan, "terrain", None) is not None:
             self.plan = event.plan
             self.stations = [placed.name for placed in event.plan.receivers]
+            for placed in event.plan.receivers:
+                self._station_by_object[event.plan.assignment[placed.name]] = placed.name
+                self._station_by_object[site_object(placed.name)] = placed.name
             self._log_world(event.plan)
 
     def _log_world(self, plan) -> None:
