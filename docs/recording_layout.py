@@ -122,10 +122,10 @@ def figure(path: Path, station: str) -> Figure:
     for row, (t, text) in enumerate(shown[-5:]):
         log.text(0.0, 0.85 - 0.2 * row, f"{t:7.2f} s  {text}", family="monospace", fontsize=8)
     camera = fig.add_subplot(grid[0:2, 3:5])
-    blob = read_columns(path, "EncodedImage:blob")[f"/camera/{station}"]
+    blob = read_columns(path, "EncodedImage:blob")[f"/world/mast_camera/{station}/image"]
     camera.imshow(mpimg.imread(io.BytesIO(bytes(blob["values"][0])), format="jpeg"))
     camera.axis("off")
-    camera.set_title(f"{station}: mast camera (/camera/{station})", loc="left")
+    camera.set_title(f"{station}: mast camera (/world/mast_camera/{station})", loc="left")
     depth = fig.add_subplot(grid[2:4, 3:5])
     for kind in ("desired", "measured", "true"):
         t, v = series[f"/insertion/{station}/depth/{kind}"]

@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 import yaml
 
-from action_templates.bodies import FLANGE_OFFSET_M, GeophoneGeometry
+from action_templates.bodies import DECK_HEIGHT_M, FLANGE_OFFSET_M, GeophoneGeometry
 from action_templates.execution.events import CameraView, Motion, RunDone
 from action_templates.execution.network import MAST_VIEW_PX, deploy_network
 from action_templates.network.layout import load_layout
 from action_templates.paths import WORLDS_DIR
 from action_templates.planning.planner import plan_network
+from action_templates.process.generic import CameraImage
 from action_templates.recording.readback import (
     entity_paths,
     frames_at,
@@ -117,10 +118,19 @@ def test_each_station_has_its_own_series_tilt_and_camera_view(recorded):
     assert views[0].image.shape == (MAST_VIEW_PX[1], MAST_VIEW_PX[0], 3)
     assert views[0].image.min() < 200  # something other than the white sky is in view
     images = read_columns(path, "EncodedImage:media_type")
-    assert sorted(images) == ["/camera/G1", "/camera/G2"]
+    assert sorted(images) == [f"/world/mast_camera/{s}/image" for s in ("G1", "G2")]
     drives = [r.index + 1 for r in run.steps if r.template == "drive_to"]
     for rows in images.values():
         assert len(rows["time_s"]) == 1 and rows["step"][0] in drives
+    # The camera's pinhole stands on the rover's mast where the rover truly is.
+    mast = CameraImage.Parameters()
+    for view in views:
+        rover = frames_at(path, view.time_s)["rover"]
+        on_mast = rover @ np.array([0.0, mast.mast_left_m, DECK_HEIGHT_M + mast.mast_height_m, 1])
+        pose = read_columns(path, "Transform3D:translation")[f"/world/mast_camera/{view.station}"]
+        assert np.allclose(pose["values"][0], view.eye) and np.allclose(
+            on_mast[:3], view.eye, atol=0.01
+        )
 
 
 def test_a_station_appears_as_built_only_once_it_is_done(recorded):

@@ -81,7 +81,8 @@ class Motion:
 @dataclass(frozen=True)
 class CameraView:
     """The rover's mast camera saw ``image`` (uint8, height × width × RGB) on arriving at
-    ``station``'s site: from ``eye`` towards ``target`` (believed world, m), ``fov_deg`` its
+    ``station``'s site: from ``eye`` towards ``target`` (true world, m: the camera rides
+    on the rover where it really stands), ``up`` the image's up direction, ``fov_deg`` its
     vertical field of view."""
 
     time_s: float
@@ -89,6 +90,7 @@ class CameraView:
     image: Any
     eye: tuple[float, float, float]
     target: tuple[float, float, float]
+    up: tuple[float, float, float]
     fov_deg: float
 
 

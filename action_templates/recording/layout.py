@@ -19,7 +19,9 @@ from .readback import TIMELINE
 def station_tab(station: str) -> rrb.Vertical:
     """Return one station's tab: its mast camera view, spike depth and forces."""
     return rrb.Vertical(
-        rrb.Spatial2DView(name=f"{station}: mast camera", origin=f"/camera/{station}"),
+        rrb.Spatial2DView(
+            name=f"{station}: mast camera", origin=f"/world/mast_camera/{station}/image"
+        ),
         rrb.TimeSeriesView(name=f"{station}: spike depth", origin=f"/insertion/{station}/depth"),
         rrb.TimeSeriesView(name=f"{station}: forces", origin=f"/insertion/{station}/force"),
         row_shares=[2, 2, 2],

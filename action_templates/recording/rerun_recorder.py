@@ -14,7 +14,7 @@ runs open side by side) and learns everything from the events:
   to 100 Hz, per station (``/insertion/STATION/depth/{desired,measured,true}``,
   ``/insertion/STATION/force/{soil,feed_forward}``); the tilt read after each release
   (``/tilt/STATION/{imu_deg,true_deg}``); the mast camera's view on arriving at each site
-  (``/camera/STATION``); each finished station as built with its source-receiver lines
+  (``/world/mast_camera/STATION/image``, a pinhole at the camera's pose); each finished station as built with its source-receiver lines
   (``/world/as_built/STATION``, ``/world/source_receiver/STATION``), from the moment it is
   done.
 
@@ -219,10 +219,30 @@ class RerunRecorder:
                 self.stream.log(f"images/{Path(file).stem}", rr.EncodedImage(path=file))
 
     def _camera_view(self, event: CameraView) -> None:
-        """Log the mast camera's view of a station's site (JPEG-compressed)."""
+        """Log the mast camera's view of a station's site (JPEG-compressed) on a pinhole
+        at the camera's pose, so the 3-D view shows where it looked from."""
         self._shown(event.station)
         image = np.ascontiguousarray(event.image, dtype=np.uint8)
-        self.stream.log(f"camera/{event.station}", rr.Image(image).compress(jpeg_quality=90))
+        eye, target, up = (np.asarray(v, dtype=float) for v in (event.eye, event.target, event.up))
+        forward = (target - eye) / np.linalg.norm(target - eye)
+        right = np.cross(forward, up)
+        right /= np.linalg.norm(right)
+        camera = f"world/mast_camera/{event.station}"
+        # The camera's axes in the world: right, down, forward (rerun's RDF convention).
+        rotation = np.column_stack([right, np.cross(forward, right), forward])
+        self.stream.log(camera, rr.Transform3D(translation=eye, mat3x3=rotation))
+        height, width = image.shape[:2]
+        self.stream.log(
+            f"{camera}/image",
+            rr.Pinhole(
+                fov_y=np.radians(event.fov_deg),
+                aspect_ratio=width / height,
+                resolution=[width, height],
+                camera_xyz=rr.ViewCoordinates.RDF,
+                image_plane_distance=0.3,
+            ),
+            rr.Image(image).compress(jpeg_quality=90),
+        )
         self.stream.log(
             "log",
             rr.TextLog(f"mast camera at {event.station}: {image.shape[1]}×{image.shape[0]} px"),
