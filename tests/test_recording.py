@@ -61,8 +61,10 @@ def test_the_robots_are_their_urdf_models(recorded):
         assert f"/world/arm/joints/lbr_iiwa_joint_{joint}" in paths
     for link in ("chassis", "mast_camera", "rack_left"):
         assert f"/world/rover/visual_geometries/{link}/visual_0" in paths
-    for link in ("housing", "spike"):
-        assert f"/world/geophones/g1/visual_geometries/{link}/visual_0" in paths
+    for geophone in ("g1", "g2"):  # each geophone, its own model and pose
+        for link in ("housing", "spike"):
+            assert f"/world/geophones/{geophone}/visual_geometries/{link}/visual_0" in paths
+        assert f"/world/geophones/{geophone}/pose" in paths
     assert not any("collision_geometries" in p for p in paths)
 
 
