@@ -14,9 +14,9 @@ runs open side by side) and learns everything from the events:
   to 100 Hz, per station (``/insertion/STATION/depth/{desired,measured,true}``,
   ``/insertion/STATION/force/{soil,feed_forward}``); the tilt read after each release
   (``/tilt/STATION/{imu_deg,true_deg}``); the mast camera's view on arriving at each site
-  (``/world/mast_camera/STATION/image``, a pinhole at the camera's pose); each finished station as built with its source-receiver lines
-  (``/world/as_built/STATION``, ``/world/source_receiver/STATION``), from the moment it is
-  done.
+  (``/world/mast_camera/STATION/image``, a pinhole at the camera's pose); each finished
+  station as built with its source-receiver lines (``/world/as_built/STATION``,
+  ``/world/source_receiver/STATION``), from the moment it is done.
 
 Everything is on two timelines: ``sim_time`` (the run's simulated clock) and ``step`` (the
 step's number from 1; 0 before the first). The blueprint (:mod:`.layout`) opens the 3-D
