@@ -165,15 +165,20 @@ def test_camera_image_writes_a_png_of_the_site(robot: Robot, tmp_path: Path):
     sky = robot.camera_image(eye, eye + np.array([1.0, 0.0, 1.0]), 96, 64, 60.0)
     assert sky.mean() / 255 == pytest.approx(1.0)
     assert 0.1 < m["mean_brightness"] < 0.9
-    with_ground = render_rgb(client, eye, target, 96, 64, parameters.fov_deg)
+    # The patch is seen, never felt: it has no collision shape; and it stands only while
+    # a picture is taken (a body left standing would slow every later step).
+    bodies = pybullet.getNumBodies(physicsClientId=client)
+    with robot.scene.ground_view(float(target[0]), float(target[1])) as patch:
+        with_ground = render_rgb(client, eye, target, 96, 64, parameters.fov_deg)
+        assert pybullet.getCollisionShapeData(patch, -1, physicsClientId=client) == ()
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies + 1
     assert (with_ground != without_ground).any(axis=2).mean() > 0.5
-    # The patch is seen, never felt: it has no collision shape.
-    patch = robot.scene.ground_patch(float(target[0]), float(target[1]))
-    assert pybullet.getCollisionShapeData(patch, -1, physicsClientId=client) == ()
+    assert pybullet.getNumBodies(physicsClientId=client) == bodies
+    assert (render_rgb(client, eye, target, 96, 64, parameters.fov_deg) == without_ground).all()
 
     again = model.execute(here, feasibility.options[0])
     assert again.files == (str(tmp_path / "images" / "s1_g1_2.png"),)  # nothing overwritten
-    assert robot.scene.ground_patch(float(target[0]), float(target[1])) == patch  # made once
+    assert pybullet.getNumBodies(physicsClientId=client) == bodies
     kept_none = model.execute(situation(robot), feasibility.options[0])
     assert kept_none.files == () and kept_none.measurements["pixels"] == 96 * 64
 

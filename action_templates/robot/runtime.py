@@ -423,13 +423,14 @@ class Robot:
 
         Both points are carried into the true world (the camera rides on the rover, which
         stands where it really is); the ground around the target is drawn from the world's
-        height function (:meth:`DeploymentScene.ground_patch`, visual only).
+        height function while the picture is taken (:meth:`DeploymentScene.ground_view`,
+        visual only).
         """
         eye_true, target_true = self.to_truth(eye), self.to_truth(target)
-        self.scene.ground_patch(float(target_true[0]), float(target_true[1]))
-        return render_rgb(
-            self.scene.world.client, eye_true, target_true, width_px, height_px, fov_deg
-        )
+        with self.scene.ground_view(float(target_true[0]), float(target_true[1])):
+            return render_rgb(
+                self.scene.world.client, eye_true, target_true, width_px, height_px, fov_deg
+            )
 
     def slot_face(self, name: str) -> Vector:
         """Return the docking face of a geophone in the rack, believed world (m)."""

@@ -34,6 +34,8 @@ Vector = NDArray[np.float64]
 
 #: No offset of the observer's frame, m.
 ORIGIN = np.zeros(3)
+#: The arm's model: KUKA's LBR iiwa 7-DoF light-weight arm as ``pybullet_data`` ships it.
+ARM_URDF = "kuka_iiwa/model.urdf"
 ORIGIN.flags.writeable = False
 #: A posture with the flange pointing down in front of the base, rad.
 READY_POSTURE = np.array([0.0, 0.55, 0.0, -1.55, 0.0, 1.05, 0.0])
@@ -45,7 +47,7 @@ class Arm:
     def __init__(self, client: int, base_position: tuple[float, float, float] = (0, 0, 0)):
         self.client = client
         self.body = pybullet.loadURDF(
-            "kuka_iiwa/model.urdf",
+            ARM_URDF,
             basePosition=base_position,
             useFixedBase=True,
             physicsClientId=client,

@@ -20,6 +20,7 @@ import pybullet_data
 
 from ..bodies import DECK_HEIGHT_M
 from ..paths import WORLDS_DIR
+from .arm import ARM_URDF
 from .geophone import GEOPHONE_URDF
 
 if TYPE_CHECKING:
@@ -31,7 +32,7 @@ TAPE_RATE_HZ = 30.0
 #: loads (:class:`~.arm.Arm`, from ``pybullet_data``), the rover (drawn only: its base is
 #: moved kinematically) and the geophone.
 MODELS = {
-    "arm": Path(pybullet_data.getDataPath()) / "kuka_iiwa" / "model.urdf",
+    "arm": Path(pybullet_data.getDataPath()) / ARM_URDF,
     "rover": WORLDS_DIR / "rover.urdf",
     "geophone": GEOPHONE_URDF,
 }

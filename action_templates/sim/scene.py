@@ -11,9 +11,9 @@ reaches the surface. Lengths in m, angles in rad unless named ``_deg``, forces i
 
 from __future__ import annotations
 
-import functools
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pybullet
@@ -38,9 +38,8 @@ END_EFFECTORS = ("docking", "hand")
 HAND_KICK_SIGMA_NMS = 0.006
 #: The hand's grasp: σ of the tilt it seats the geophone with, degrees.
 HAND_GRASP_TILT_SIGMA_DEG = 2.0
-#: The camera's ground patches: side (m), grid step (m), and how far from a patch's centre
-#: a point may lie and still be shown by it rather than by a new one (m).
-GROUND_PATCH_SIZE_M, GROUND_PATCH_RESOLUTION_M, GROUND_PATCH_REUSE_M = 3.0, 0.05, 0.5
+#: The camera's ground patch: side and grid step, m.
+GROUND_PATCH_SIZE_M, GROUND_PATCH_RESOLUTION_M = 3.0, 0.05
 
 
 #: Half the span over which a site's surface plane is taken from the terrain, m.
@@ -260,31 +259,24 @@ class DeploymentScene:
         self.plants.pop(name, None)
 
     # -- what cameras see -----------------------------------------------------------------
-    @functools.cached_property
-    def _ground_patches(self) -> dict[tuple[float, float], int]:
-        """The visual-only ground patches made so far: centre x, y (m) -> body."""
-        return {}
+    @contextlib.contextmanager
+    def ground_view(self, x: float, y: float) -> Iterator[int]:
+        """Show cameras the ground around the true point ``x``, ``y`` (m) while the block
+        runs; yield the patch's body.
 
-    def ground_patch(self, x: float, y: float) -> int:
-        """Return a visual-only patch of the ground around the true point ``x``, ``y`` (m).
-
-        The ground is only a height function; a camera needs a surface to see. A patch is
-        a mesh of ``height_at`` (:func:`~.camera.ground_patch`, 3 m on a side at 5 cm)
-        that collides with nothing. It is made once: a point within 0.5 m of an existing
-        patch's centre is shown by that patch.
+        The ground is only a height function; a camera needs a surface to see. The patch is
+        a mesh of ``height_at`` (:func:`~.camera.ground_patch`, 3 m on a side at 5 cm, about
+        6 ms to make) that collides with nothing, made for the view and removed after it: a
+        body left standing costs every later step 0.26 µs, for PyBullet steps every body.
         """
-        for (cx, cy), body in self._ground_patches.items():
-            if math.hypot(x - cx, y - cy) <= GROUND_PATCH_REUSE_M:
-                return body
+        client = self.world.client
         body = ground_patch(
-            self.world.client,
-            self.height_at,
-            (x, y),
-            GROUND_PATCH_SIZE_M,
-            GROUND_PATCH_RESOLUTION_M,
+            client, self.height_at, (x, y), GROUND_PATCH_SIZE_M, GROUND_PATCH_RESOLUTION_M
         )
-        self._ground_patches[(x, y)] = body
-        return body
+        try:
+            yield body
+        finally:
+            pybullet.removeBody(body, physicsClientId=client)
 
     def close(self) -> None:
         """Shut the simulation down."""
