@@ -168,7 +168,7 @@ def test_camera_image_writes_a_png_of_the_site(robot: Robot, tmp_path: Path):
     # The patch is seen, never felt: it has no collision shape; and it stands only while
     # a picture is taken (a body left standing would slow every later step).
     bodies = pybullet.getNumBodies(physicsClientId=client)
-    with robot.scene.ground_view(float(target[0]), float(target[1])) as patch:
+    with robot.scene.camera_view(float(target[0]), float(target[1])) as patch:
         with_ground = render_rgb(client, eye, target, 96, 64, parameters.fov_deg)
         assert pybullet.getCollisionShapeData(patch, -1, physicsClientId=client) == ()
         assert pybullet.getNumBodies(physicsClientId=client) == bodies + 1

@@ -311,7 +311,8 @@ def test_a_frozen_geophone_leaves_the_simulation_and_thaws_as_it_was(clay):
     eye = position + np.array([0.25, 0.1, 0.1])
 
     def picture():
-        return render_rgb(client, eye, position, 64, 48, 50.0).astype(float)
+        with scene.camera_view(float(position[0]), float(position[1])):
+            return render_rgb(client, eye, position, 64, 48, 50.0).astype(float)
 
     try:
         plant.state.gaps_m[:] = 0.001  # the soil's memory, to find again
@@ -319,8 +320,9 @@ def test_a_frozen_geophone_leaves_the_simulation_and_thaws_as_it_was(clay):
         bodies = pybullet.getNumBodies(physicsClientId=client)
         scene.freeze("g")
         assert "g" not in scene.plants and geophone.frozen
-        assert pybullet.getNumBodies(physicsClientId=client) == bodies  # the drawing for it
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies - 1  # drawn for views
         drawn = picture()
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies - 1
 
         def housing(image):  # pixels of the orange housing
             r, g, b = image[..., 0], image[..., 1], image[..., 2]

@@ -423,11 +423,11 @@ class Robot:
 
         Both points are carried into the true world (the camera rides on the rover, which
         stands where it really is); the ground around the target is drawn from the world's
-        height function while the picture is taken (:meth:`DeploymentScene.ground_view`,
-        visual only).
+        height function while the picture is taken, and the geophones planted before
+        (:meth:`DeploymentScene.camera_view`, visual only).
         """
         eye_true, target_true = self.to_truth(eye), self.to_truth(target)
-        with self.scene.ground_view(float(target_true[0]), float(target_true[1])):
+        with self.scene.camera_view(float(target_true[0]), float(target_true[1])):
             return render_rgb(
                 self.scene.world.client, eye_true, target_true, width_px, height_px, fov_deg
             )

@@ -21,9 +21,10 @@ class Geophone:
     def __init__(self, client: int, position: Vector, orientation: Vector) -> None:
         self.client = client
         self.geometry = GeophoneGeometry()
-        #: While frozen: the housing's pose (m, quaternion) and the body drawn in its place.
+        #: While frozen: the housing's pose (m, quaternion) and the visual shape that draws
+        #: it for cameras (:meth:`drawing`).
         self._frozen_pose: tuple[Vector, Vector] | None = None
-        self._stand_in: int | None = None
+        self._drawing_shape: int | None = None
         self.body = self._load(position, orientation)
         links = [-1, *range(pybullet.getNumJoints(self.body, physicsClientId=client))]
         self.mass_kg, self.com_base_m = self._mass_properties(links)
@@ -55,25 +56,41 @@ class Geophone:
 
     def freeze(self) -> None:
         """Take the geophone out of the dynamic simulation where it stands: its pose kept,
-        its body removed (a static body still costs PyBullet 1.6 µs a step; removed it costs
-        nothing) and a drawing of it, with no mass and no collision, left for the cameras."""
+        its body removed (a static body still costs PyBullet 1.6 µs a step, even a drawing
+        without mass or collision 0.26 µs; removed it costs nothing), its looks kept for the
+        cameras (:meth:`drawing`)."""
         if self._frozen_pose is not None:
             return
         self._frozen_pose = self.pose()
-        self._stand_in = self._drawing()
+        self._drawing_shape = self._visual_shape()
         pybullet.removeBody(self.body, physicsClientId=self.client)
 
     def thaw(self) -> None:
         """Put the geophone's body back where it was frozen, at rest: it moves again."""
         if self._frozen_pose is None:
             return
-        pybullet.removeBody(self._stand_in, physicsClientId=self.client)
         self.body = self._load(*self._frozen_pose)
-        self._frozen_pose = self._stand_in = None
+        self._frozen_pose = self._drawing_shape = None
 
-    def _drawing(self) -> int:
-        """Return a massless body without collision shapes drawn like this one now: each
-        link's visual shapes, from the simulator's own data, at their present poses, as one
+    def drawing(self) -> int | None:
+        """Return a new massless body without collision shapes that draws the frozen
+        geophone where it stands, for a camera to see (the caller removes it after the
+        picture); None when the geophone is not frozen (its own body shows)."""
+        if self._frozen_pose is None:
+            return None
+        position, orientation = self._frozen_pose
+        return pybullet.createMultiBody(
+            0.0,
+            -1,
+            self._drawing_shape,
+            position.tolist(),
+            orientation.tolist(),
+            physicsClientId=self.client,
+        )
+
+    def _visual_shape(self) -> int:
+        """Return a visual shape drawn like this geophone now: each link's visual shapes,
+        from the simulator's own data, at their present poses in the housing's frame, as one
         rigid drawing (a body with links would cost PyBullet as much as the geophone)."""
         client = self.client
         base_position, base_orientation = self.pose()
@@ -99,15 +116,7 @@ class Geophone:
                 ("visualFrameOrientations", orientation),
             ):
                 shapes[key].append(value)
-        drawing = pybullet.createVisualShapeArray(physicsClientId=client, **shapes)
-        return pybullet.createMultiBody(
-            0.0,
-            -1,
-            drawing,
-            base_position.tolist(),
-            base_orientation.tolist(),
-            physicsClientId=client,
-        )
+        return pybullet.createVisualShapeArray(physicsClientId=client, **shapes)
 
     def _mass_properties(self, links: list[int]) -> tuple[float, Vector]:
         """Return the total mass (kg) and centre of mass in the base frame (m)."""

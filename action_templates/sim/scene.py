@@ -260,23 +260,27 @@ class DeploymentScene:
 
     # -- what cameras see -----------------------------------------------------------------
     @contextlib.contextmanager
-    def ground_view(self, x: float, y: float) -> Iterator[int]:
-        """Show cameras the ground around the true point ``x``, ``y`` (m) while the block
-        runs; yield the patch's body.
+    def camera_view(self, x: float, y: float) -> Iterator[int]:
+        """Show cameras the ground around the true point ``x``, ``y`` (m) and the frozen
+        geophones while the block runs; yield the ground patch's body.
 
         The ground is only a height function; a camera needs a surface to see. The patch is
         a mesh of ``height_at`` (:func:`~.camera.ground_patch`, 3 m on a side at 5 cm, about
-        6 ms to make) that collides with nothing, made for the view and removed after it: a
-        body left standing costs every later step 0.26 µs, for PyBullet steps every body.
+        6 ms to make) that collides with nothing; frozen geophones have no body
+        (:meth:`~.geophone.Geophone.drawing`). Both are made for the view and removed after
+        it: a body left standing costs every later step 0.26 µs, for PyBullet steps every
+        body.
         """
         client = self.world.client
-        body = ground_patch(
+        patch = ground_patch(
             client, self.height_at, (x, y), GROUND_PATCH_SIZE_M, GROUND_PATCH_RESOLUTION_M
         )
+        drawings = [g.drawing() for g in self.geophones.values() if g.frozen]
         try:
-            yield body
+            yield patch
         finally:
-            pybullet.removeBody(body, physicsClientId=client)
+            for body in (patch, *drawings):
+                pybullet.removeBody(body, physicsClientId=client)
 
     def close(self) -> None:
         """Shut the simulation down."""
