@@ -10,6 +10,10 @@ from dataclasses import dataclass
 
 #: Height of the arm's base above the ground on the rover's deck, m.
 DECK_HEIGHT_M = 0.25
+#: The rover's driving speed, m/s: Perseverance's top speed on flat, hard ground, 4.2 cm/s
+#: (NASA, Mars 2020 Perseverance rover, "Mobility" fact sheet). A drive takes its length
+#: over this in simulated time (the base moves kinematically, nothing is stepped).
+ROVER_SPEED_M_S = 0.042
 #: The flange (tool mounting face), m along link 7's z axis from its frame.
 FLANGE_OFFSET_M = 0.045
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import yaml
 
+from action_templates.bodies import ROVER_SPEED_M_S
 from action_templates.execution.network import deploy_network
 from action_templates.network.layout import load_layout
 from action_templates.paths import WORLDS_DIR
@@ -59,7 +60,7 @@ def layout_file(n: int, folder: Path) -> Path:
 
 
 def run(path: Path, record: bool, folder: Path):
-    """Plan and deploy once; return (CPU s, wall s, simulated s, ok)."""
+    """Plan and deploy once; return (CPU s, wall s, stepped simulated s, ok)."""
     registry = load_registry()
     began, began_cpu = time.perf_counter(), time.process_time()
     plan = plan_network(load_layout(path), registry)
@@ -72,7 +73,14 @@ def run(path: Path, record: bool, folder: Path):
     if recorder is not None:
         recorder.close()
     wall, cpu = time.perf_counter() - began, time.process_time() - began_cpu
-    simulated = sum(step.sim_time_s for step in result.steps)
+    # Drives take simulated time without steps (their length over the rover's speed):
+    # left out of the stepped time the real-time factor is taken over.
+    driving = sum(
+        step.measurements.get("distance_m", 0.0) / ROVER_SPEED_M_S
+        for step in result.steps
+        if step.template == "drive_to"
+    )
+    simulated = sum(step.sim_time_s for step in result.steps) - driving
     return cpu, wall, simulated, result.ok
 
 
@@ -96,7 +104,7 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 4, 8])
     args = parser.parse_args()
     print(
-        f"{'layout':>16} {'CPU s':>7} {'wall s':>7} {'simulated s':>12} {'RTF (CPU)':>9} "
+        f"{'layout':>16} {'CPU s':>7} {'wall s':>7} {'stepped s':>12} {'RTF (CPU)':>9} "
         f"{'CPU/receiver s':>15}  time shares (profiled): " + ", ".join(BUCKETS)
     )
     apollo = WORLDS_DIR / "apollo14_ase.yaml"

@@ -1,17 +1,22 @@
 """The recording of a deployment, read back: URDF models on a transform tree animated at
-30 Hz of simulated time, the step timeline, per-station series, a mast-camera view per
-site, stations as built from the moment they are done, a unique recording id per run."""
+30 Hz of simulated time (drives every quarter metre), the step timeline, per-station
+series, a mast-camera view per site, stations as built from the moment they are done, a
+unique recording id per run."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-from action_templates.bodies import DECK_HEIGHT_M, FLANGE_OFFSET_M, GeophoneGeometry
+from action_templates.bodies import (
+    DECK_HEIGHT_M,
+    FLANGE_OFFSET_M,
+    ROVER_SPEED_M_S,
+    GeophoneGeometry,
+)
 from action_templates.execution.events import CameraView, Motion, RunDone
 from action_templates.execution.network import MAST_VIEW_PX, deploy_network
 from action_templates.network.layout import load_layout
@@ -27,7 +32,7 @@ from action_templates.recording.readback import (
     recording_ids,
 )
 from action_templates.recording.rerun_recorder import APPLICATION, RerunRecorder
-from action_templates.sim.motion import TAPE_RATE_HZ
+from action_templates.sim.motion import TAPE_RATE_HZ, TRAVEL_SAMPLE_M
 from action_templates.templates.registry import load_registry
 
 
@@ -69,20 +74,42 @@ def test_the_robots_are_their_urdf_models(recorded):
 
 
 def test_the_motion_is_sampled_at_30_hz_of_sim_time_on_both_timelines(recorded):
-    run, path, events = recorded
-    end_s = next(e.time_s for e in events if isinstance(e, RunDone))
+    run, _, events = recorded
+    _, path, _ = recorded
     joint = read_columns(path, "Transform3D:quaternion")["/world/arm/joints/lbr_iiwa_joint_2"]
-    times = joint["time_s"]
-    assert abs(len(times) - (math.floor(end_s * TAPE_RATE_HZ) + 1)) <= 1
-    assert np.median(np.diff(times)) == pytest.approx(1 / TAPE_RATE_HZ, abs=1.5e-3)
+    times, steps = joint["time_s"], joint["step"]
     # The step timeline numbers the steps from 1; every step that ran has its samples.
-    steps = joint["step"]
     assert np.all(np.diff(steps) >= 0)
     assert set(steps) >= {r.index + 1 for r in run.steps if r.sim_time_s > 0.1}
+    # The arm's motions at 30 Hz of simulated time, each step as long as it ran.
+    for result in run.steps:
+        if result.template != "drive_to" and result.sim_time_s > 0.1:
+            count = np.count_nonzero(steps == result.index + 1)
+            assert abs(count - result.sim_time_s * TAPE_RATE_HZ) <= 2, result.action
+    arm = np.isin(steps, [r.index + 1 for r in run.steps if r.template != "drive_to"])
+    assert np.median(np.diff(times[arm])) == pytest.approx(1 / TAPE_RATE_HZ, abs=1.5e-3)
     angles = {tuple(q) for q in joint["values"]}
     assert len(angles) > 100  # the joint really moves
     motions = [e for e in events if isinstance(e, Motion)]
     assert sum(len(e.samples_s) for e in motions) == len(times)
+
+
+def test_the_rover_drives_between_sites_in_simulated_time(recorded):
+    """A drive takes its length over the rover's speed; the rover is seen moving along the
+    leg every quarter metre, the rack's geophones riding with it."""
+    run, path, _ = recorded
+    base = read_columns(path, "Transform3D:translation")["/world/rover/pose"]
+    rack = read_columns(path, "Transform3D:translation")["/world/geophones/g2/pose"]
+    for result in (r for r in run.steps if r.template == "drive_to"):
+        distance = result.measurements["distance_m"]
+        assert result.sim_time_s >= distance / ROVER_SPEED_M_S
+        on_leg = base["step"] == result.index + 1
+        x = np.array([v[0] for v in np.asarray(base["values"])[on_leg]])
+        assert len(x) >= distance / TRAVEL_SAMPLE_M
+        assert np.all(np.diff(x) >= 0) and np.diff(x).max() <= TRAVEL_SAMPLE_M + 1e-9
+        if result.index == 0:  # the first leg: g2 still rides in the rack, 0.25 m a sample
+            ridden = np.array([v[0] for v in np.asarray(rack["values"])[rack["step"] == 1]])
+            assert ridden.max() - ridden.min() == pytest.approx(x.max() - x.min(), abs=0.3)
 
 
 def test_the_spike_is_seen_going_in(recorded):

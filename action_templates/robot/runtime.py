@@ -30,7 +30,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from ..bodies import DECK_HEIGHT_M, GeophoneGeometry
+from ..bodies import DECK_HEIGHT_M, ROVER_SPEED_M_S, GeophoneGeometry
 from ..control.geometry import (
     quat_conjugate,
     quat_multiply,
@@ -323,7 +323,9 @@ class Robot:
             self.odometry_drift * driven
         ) ** 2 * np.eye(2)
         true = self.to_truth(np.array([x, y, 0.0]))
-        self.scene.set_base_pose(float(true[0]), float(true[1]), yaw)
+        tx, ty, _ = self.scene.base_pose
+        way = math.hypot(float(true[0]) - tx, float(true[1]) - ty)  # what the wheels cover
+        self.scene.travel(float(true[0]), float(true[1]), yaw, way / ROVER_SPEED_M_S)
         self.idle(0.1)
         return driven
 

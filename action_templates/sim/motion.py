@@ -5,12 +5,14 @@ The scene advances at 1 kHz; a viewer needs far less. While a tape is attached
 ``1 / rate_hz`` of simulated time (one comparison a step, the reads every 33rd step at
 30 Hz): the arm's joint angles, the rover's base pose on the ground, and every geophone's
 housing pose. The base and a geophone are kept only when they moved since their last sample
-(a planted geophone costs nothing). :meth:`MotionTape.drain` hands the samples over and
+(a planted geophone costs nothing). A drive, kinematic and taking simulated time without
+steps, is sampled along its way (:meth:`MotionTape.travel`). :meth:`MotionTape.drain` hands the samples over and
 empties the tape. Time in s, lengths in m, angles in rad, quaternions (x, y, z, w).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -28,6 +30,8 @@ if TYPE_CHECKING:
 
 #: The tape's sampling rate, Hz of simulated time.
 TAPE_RATE_HZ = 30.0
+#: How far a drive goes between its samples, m (:meth:`MotionTape.travel`).
+TRAVEL_SAMPLE_M = 0.25
 #: The URDF models of what the tape samples, for a viewer to draw: the arm the simulation
 #: loads (:class:`~.arm.Arm`, from ``pybullet_data``), the rover (drawn only: its base is
 #: moved kinematically) and the geophone.
@@ -116,6 +120,41 @@ class MotionTape:
         while self.due_s <= time_s:
             self._count += 1
             self.due_s = self._count / self.rate_hz
+
+    def travel(
+        self, scene: DeploymentScene, goal: tuple[float, float, float], duration_s: float
+    ) -> None:
+        """Sample a kinematic drive of ``scene``'s rover from where it stands to the true
+        ground pose ``goal`` (x, y m, yaw rad) over ``duration_s`` s from now, before the
+        scene moves it (:meth:`~.scene.DeploymentScene.travel`): the base along the straight
+        line, turning the short way at an even rate, the rack's geophones in their slots,
+        the stowed arm's joints as they are, nothing else moving. A drive is slow and
+        uniform (minutes for tens of metres), so it is sampled every :data:`TRAVEL_SAMPLE_M`
+        of the way (at most at the tape's rate), not 30 times a second."""
+        start_s = scene.time_s
+        x0, y0, yaw0 = scene.base_pose
+        x1, y1, yaw1 = goal
+        turn = (yaw1 - yaw0 + np.pi) % (2 * np.pi) - np.pi
+        length = float(np.hypot(x1 - x0, y1 - y0))
+        samples = min(math.ceil(length / TRAVEL_SAMPLE_M), math.floor(duration_s * self.rate_hz))
+        joints = scene.arm.joint_state()[0]
+        for k in range(samples):
+            f = k / samples
+            time_s, x, y, yaw = (
+                start_s + f * duration_s,
+                x0 + f * (x1 - x0),
+                y0 + f * (y1 - y0),
+                yaw0 + f * turn,
+            )
+            self._joints.add(time_s, joints, always=True)
+            self._base.add(time_s, np.array([x, y, scene.height_at(x, y), yaw]))
+            for name, slot in scene.rack.items():
+                position, orientation = scene.slot_pose(slot, (x, y, yaw))
+                track = self._geophones.setdefault(name, _Track())
+                track.add(time_s, np.concatenate([position, orientation]))
+        # The next sample is due at the tape's first tick after the drive.
+        self._count = math.floor((start_s + duration_s) * self.rate_hz) + 1
+        self.due_s = self._count / self.rate_hz
 
     def drain(self) -> dict[str, Any] | None:
         """Return the samples since the last drain and forget them (None if there are none):

@@ -118,20 +118,27 @@ class DeploymentScene:
         return geophone
 
     # -- geometry --------------------------------------------------------------------------
-    def rover_to_world(self, point: Vector) -> Vector:
-        """Return a point of the rover frame (origin on the ground under the arm) in the world."""
-        x, y, yaw = self.base_pose
+    def rover_to_world(
+        self, point: Vector, base_pose: tuple[float, float, float] | None = None
+    ) -> Vector:
+        """Return a point of the rover frame (origin on the ground under the arm) in the world,
+        the rover where it stands or at ``base_pose`` (x, y m, yaw rad)."""
+        x, y, yaw = self.base_pose if base_pose is None else base_pose
         c, s = math.cos(yaw), math.sin(yaw)
         ground = self.height_at(x, y)
         return np.array(
             [x + c * point[0] - s * point[1], y + s * point[0] + c * point[1], ground + point[2]]
         )
 
-    def slot_pose(self, slot: int) -> tuple[Vector, Vector]:
-        """Return the housing pose of a geophone standing upright in rack slot ``slot``."""
-        face = self.rover_to_world(np.array(RACK_SLOTS[slot]))
+    def slot_pose(
+        self, slot: int, base_pose: tuple[float, float, float] | None = None
+    ) -> tuple[Vector, Vector]:
+        """Return the housing pose of a geophone standing upright in rack slot ``slot``, the
+        rover where it stands or at ``base_pose``."""
+        base_pose = self.base_pose if base_pose is None else base_pose
+        face = self.rover_to_world(np.array(RACK_SLOTS[slot]), base_pose)
         geometry = GeophoneGeometry()
-        return face - np.array([0.0, 0.0, geometry.dock_face_z]), yaw_quaternion(self.base_pose[2])
+        return face - np.array([0.0, 0.0, geometry.dock_face_z]), yaw_quaternion(base_pose[2])
 
     def _hold_in_rack(self, geophone: Geophone) -> None:
         position, orientation = geophone.pose()
@@ -163,6 +170,20 @@ class DeploymentScene:
                 physicsClientId=self.world.client,
             )
             self._hold_in_rack(geophone)
+
+    def travel(self, x: float, y: float, yaw: float, duration_s: float) -> None:
+        """Drive the rover to a true ground pose over ``duration_s`` s of simulated time.
+
+        The drive is kinematic: nothing is stepped on the way (the arm is stowed, the rack's
+        geophones ride in their slots, planted ones are frozen or stand still); the clock
+        advances and an attached motion tape samples the way (:meth:`MotionTape.travel`).
+        """
+        if duration_s < 0:
+            raise ValueError(f"a drive cannot take negative time, got {duration_s} s")
+        if self.tape is not None:
+            self.tape.travel(self, (x, y, yaw), duration_s)
+        self.time_s += duration_s
+        self.set_base_pose(x, y, yaw)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, torque: Vector) -> None:
