@@ -3,6 +3,7 @@ README's main job from a folder outside the checkout."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -61,7 +62,10 @@ def test_a_wheel_installed_in_a_fresh_venv_deploys_a_shipped_layout(tmp_path: Pa
     source = _source_copy(tmp_path / "source")
     wheels = tmp_path / "wheels"
     pip = [sys.executable, "-m", "pip"]
-    _run([*pip, "wheel", ".", "--no-deps", "--no-build-isolation", "-w", str(wheels)], source, env)
+    # Build with the setuptools at hand when there is one (no download); a Python without it
+    # (3.12's venvs) lets pip fetch it into an isolated build environment.
+    isolation = [] if importlib.util.find_spec("setuptools") is None else ["--no-build-isolation"]
+    _run([*pip, "wheel", ".", "--no-deps", *isolation, "-w", str(wheels)], source, env)
     (wheel,) = wheels.glob("action_templates-*.whl")
     with zipfile.ZipFile(wheel) as archive:
         names = set(archive.namelist())
@@ -76,8 +80,7 @@ def test_a_wheel_installed_in_a_fresh_venv_deploys_a_shipped_layout(tmp_path: Pa
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], tmp_path, env)
     python = venv / "bin" / "python"
-    _run([str(python), "-m", "pip", "install", "--no-deps", "--no-build-isolation", str(wheel)],
-         tmp_path, env)  # fmt: skip
+    _run([str(python), "-m", "pip", "install", "--no-deps", str(wheel)], tmp_path, env)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     where = _run(
