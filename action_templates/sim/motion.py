@@ -6,27 +6,52 @@ The scene advances at 1 kHz; a viewer needs far less. While a tape is attached
 30 Hz): the arm's joint angles, the rover's base pose on the ground, and every geophone's
 housing pose. The base and a geophone are kept only when they moved since their last sample
 (a planted geophone costs nothing). A drive, kinematic and taking simulated time without
-steps, is sampled along its way (:meth:`MotionTape.travel`). :meth:`MotionTape.drain` hands the samples over and
-empties the tape. Time in s, lengths in m, angles in rad, quaternions (x, y, z, w).
+steps, is sampled along its way (:meth:`MotionTape.travel`). :meth:`MotionTape.drain` hands
+the samples over and empties the tape. Time in s, lengths in m, angles in rad, quaternions
+(x, y, z, w).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 import pybullet
 import pybullet_data
+from numpy.typing import NDArray
 
 from ..bodies import DECK_HEIGHT_M
 from ..paths import WORLDS_DIR
-from .arm import ARM_URDF
-from .geophone import GEOPHONE_URDF
+from .arm import ARM_URDF, Arm
+from .geophone import GEOPHONE_URDF, Geophone
+from .world import World
 
-if TYPE_CHECKING:
-    from .scene import DeploymentScene
+Pose = tuple[float, float, float]  # x, y (m), yaw (rad) on the ground
+
+
+class TapedScene(Protocol):
+    """What the tape reads of a scene (:class:`~.scene.DeploymentScene`, which holds the
+    tape: named here by what it offers, so that neither module imports the other's)."""
+
+    time_s: float
+    base_pose: Pose
+    arm: Arm
+    world: World
+    geophones: Mapping[str, Geophone]
+    rack: Mapping[str, int]
+    tape: MotionTape | None
+
+    def height_at(self, x: float, y: float) -> float:
+        """Return the true ground's height, m."""
+
+    def slot_pose(
+        self, slot: int, base_pose: Pose | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Return a rack slot's housing pose, the rover where it stands or at ``base_pose``."""
+
 
 #: The tape's sampling rate, Hz of simulated time.
 TAPE_RATE_HZ = 30.0
@@ -64,7 +89,7 @@ class _Track:
         return taken
 
 
-def arm_mount(scene: DeploymentScene) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def arm_mount(scene: TapedScene) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Return the arm's URDF root frame in the rover's base frame (position m, quaternion).
 
     The scene puts the arm's base at ``DECK_HEIGHT_M`` above the ground; PyBullet places a
@@ -97,7 +122,7 @@ class MotionTape:
         self.arm_mount: tuple[tuple[float, ...], tuple[float, ...]] = ((0.0,) * 3, (0.0,) * 4)
 
     @classmethod
-    def attach(cls, scene: DeploymentScene, rate_hz: float = TAPE_RATE_HZ) -> MotionTape:
+    def attach(cls, scene: TapedScene, rate_hz: float = TAPE_RATE_HZ) -> MotionTape:
         """Attach a new tape to ``scene`` (its step samples it from now on), sample the
         scene as it stands, and return the tape."""
         tape = cls(rate_hz)
@@ -107,7 +132,7 @@ class MotionTape:
         tape.sample(scene)
         return tape
 
-    def sample(self, scene: DeploymentScene) -> None:
+    def sample(self, scene: TapedScene) -> None:
         """Read the scene now and set when the next sample is due (every k / rate_hz s)."""
         time_s = scene.time_s
         self._joints.add(time_s, scene.arm.joint_state()[0], always=True)
@@ -121,9 +146,7 @@ class MotionTape:
             self._count += 1
             self.due_s = self._count / self.rate_hz
 
-    def travel(
-        self, scene: DeploymentScene, goal: tuple[float, float, float], duration_s: float
-    ) -> None:
+    def travel(self, scene: TapedScene, goal: Pose, duration_s: float) -> None:
         """Sample a kinematic drive of ``scene``'s rover from where it stands to the true
         ground pose ``goal`` (x, y m, yaw rad) over ``duration_s`` s from now, before the
         scene moves it (:meth:`~.scene.DeploymentScene.travel`): the base along the straight
