@@ -171,7 +171,8 @@ def test_camera_image_writes_a_png_of_the_site(robot: Robot, tmp_path: Path):
     with robot.scene.camera_view(float(target[0]), float(target[1])) as patch:
         with_ground = render_rgb(client, eye, target, 96, 64, parameters.fov_deg)
         assert pybullet.getCollisionShapeData(patch, -1, physicsClientId=client) == ()
-        assert pybullet.getNumBodies(physicsClientId=client) == bodies + 1
+        # The patch, and g1 drawn: in the rack it has no body of its own.
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies + 2
     assert (with_ground != without_ground).any(axis=2).mean() > 0.5
     assert pybullet.getNumBodies(physicsClientId=client) == bodies
     assert (render_rgb(client, eye, target, 96, 64, parameters.fov_deg) == without_ground).all()

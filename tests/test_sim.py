@@ -360,3 +360,35 @@ def test_a_saved_state_comes_back(clay):
         assert np.allclose(geophone.pose()[0], before)
     finally:
         robot.close()
+
+
+def test_the_racks_geophones_ride_out_of_the_simulation_until_grasped():
+    """A geophone in the rack has no body (a constrained one cost every step 3.9 µs): it
+    rides where its slot goes, a camera still sees it, and a grasp brings it back to life."""
+    from action_templates.sim.scene import DeploymentScene
+
+    scene = DeploymentScene(1.62, lambda x, y: None, [])
+    try:
+        client = scene.world.client
+        bodies = pybullet.getNumBodies(physicsClientId=client)
+        assert scene.load_into_rack("g1") == 0 and scene.load_into_rack("g2") == 1
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies
+        scene.set_base_pose(2.0, 1.0, 0.5)
+        for name, slot in scene.rack.items():
+            position, orientation = scene.geophones[name].pose()
+            expected_position, expected_orientation = scene.slot_pose(slot)
+            np.testing.assert_allclose(position, expected_position, atol=1e-12)
+            np.testing.assert_allclose(orientation, expected_orientation, atol=1e-12)
+            assert np.hypot(*(position[:2] - [2.0, 1.0])) < 1.0  # on the rover, not at 0, 0
+        with scene.camera_view(2.0, 1.0):
+            assert pybullet.getNumBodies(physicsClientId=client) == bodies + 3
+        scene.grasp("g1")
+        assert "g1" not in scene.rack and not scene.geophones["g1"].frozen
+        assert scene.geophones["g2"].frozen
+        assert pybullet.getNumBodies(physicsClientId=client) == bodies + 1
+        position, _ = pybullet.getBasePositionAndOrientation(
+            scene.geophones["g1"].body, physicsClientId=client
+        )
+        np.testing.assert_allclose(position, scene.slot_pose(0)[0], atol=1e-9)  # where it rode
+    finally:
+        scene.close()

@@ -30,7 +30,6 @@ class Geophone:
         self.mass_kg, self.com_base_m = self._mass_properties(links)
         self.rocking_inertia_kgm2, self.axial_inertia_kgm2 = self._inertia(links)
         self._dock: int | None = None
-        self.rack_hold: int | None = None
 
     def _load(self, position: Vector, orientation: Vector) -> int:
         """Load the geophone's body at a pose; return its id."""
@@ -71,6 +70,16 @@ class Geophone:
             return
         self.body = self._load(*self._frozen_pose)
         self._frozen_pose = self._drawing_shape = None
+
+    def place_frozen(self, position: Vector, orientation: Vector) -> None:
+        """Move a frozen geophone's kept pose (m, quaternion x, y, z, w): one riding in the
+        rover's rack goes where the rover goes."""
+        if self._frozen_pose is None:
+            raise RuntimeError("only a frozen geophone is placed by its pose")
+        self._frozen_pose = (
+            np.asarray(position, dtype=float),
+            np.asarray(orientation, dtype=float),
+        )
 
     def drawing(self) -> int | None:
         """Return a new massless body without collision shapes that draws the frozen

@@ -105,8 +105,9 @@ class DeploymentScene:
         if slot is None:
             return None
         position, orientation = self.slot_pose(slot)
-        geophone = self.add_geophone(name, position, orientation)
-        self._hold_in_rack(geophone)
+        # The rack holds it rigidly: out of the dynamic simulation until it is grasped (a
+        # geophone held in a slot by a constraint cost every step 3.9 µs).
+        self.add_geophone(name, position, orientation).freeze()
         self.rack[name] = slot
         return slot
 
@@ -140,36 +141,12 @@ class DeploymentScene:
         geometry = GeophoneGeometry()
         return face - np.array([0.0, 0.0, geometry.dock_face_z]), yaw_quaternion(base_pose[2])
 
-    def _hold_in_rack(self, geophone: Geophone) -> None:
-        position, orientation = geophone.pose()
-        geophone.rack_hold = pybullet.createConstraint(
-            geophone.body,
-            -1,
-            -1,
-            -1,
-            pybullet.JOINT_FIXED,
-            [0, 0, 0],
-            [0, 0, 0],
-            position.tolist(),
-            childFrameOrientation=orientation.tolist(),
-            physicsClientId=self.world.client,
-        )
-
     def set_base_pose(self, x: float, y: float, yaw: float) -> None:
         """Move the rover (and the arm and rack with it) to a true ground pose."""
         self.base_pose = (x, y, yaw)
         self.arm.set_base_pose([x, y, DECK_HEIGHT_M + self.height_at(x, y)], yaw_quaternion(yaw))
         for name, slot in self.rack.items():
-            geophone = self.geophones[name]
-            pybullet.removeConstraint(geophone.rack_hold, physicsClientId=self.world.client)
-            position, orientation = self.slot_pose(slot)
-            pybullet.resetBasePositionAndOrientation(
-                geophone.body,
-                position.tolist(),
-                orientation.tolist(),
-                physicsClientId=self.world.client,
-            )
-            self._hold_in_rack(geophone)
+            self.geophones[name].place_frozen(*self.slot_pose(slot))
 
     def travel(self, x: float, y: float, yaw: float, duration_s: float) -> None:
         """Drive the rover to a true ground pose over ``duration_s`` s of simulated time.
@@ -224,9 +201,8 @@ class DeploymentScene:
         """
         self.thaw(name)  # a later step that touches a deployed geophone wakes it
         geophone = self.geophones[name]
-        if name in self.rack:
-            pybullet.removeConstraint(geophone.rack_hold, physicsClientId=self.world.client)
-            geophone.rack_hold = None
+        if name in self.rack:  # out of its slot, into the dynamic simulation
+            geophone.thaw()
             del self.rack[name]
         offset = np.array([0.0, 0.0, 0.0, 1.0])
         if self.end_effector == "hand":
