@@ -301,6 +301,18 @@ def _dem_variant(folder: Path, kind: str) -> str:
     elif kind == "nan":
         heights[2, 2] = np.nan
         write_dem(folder / "d.tif", heights, transform)
+    elif kind == "geocentric":
+        write_dem(folder / "d.tif", heights, transform, crs="EPSG:4978")
+    elif kind == "corrupt":  # the header reads, the compressed pixels do not
+        noise = np.random.default_rng(0).normal(-1900.0, 5.0, heights.shape)
+        write_dem(folder / "d.tif", noise, transform, compress="deflate")
+        with rasterio.open(folder / "d.tif") as dataset:  # where GDAL put the pixels
+            start = int(dataset.get_tag_item("BLOCK_OFFSET_0_0", "TIFF", bidx=1))
+            size = int(dataset.get_tag_item("BLOCK_SIZE_0_0", "TIFF", bidx=1))
+        data = bytearray((folder / "d.tif").read_bytes())
+        for i in range(start + 2, start + size):
+            data[i] ^= 0x5A
+        (folder / "d.tif").write_bytes(bytes(data))
     elif kind == "text":
         (folder / "d.tif").write_text("not a raster\n")
     elif kind == "png":
@@ -312,6 +324,8 @@ def _dem_variant(folder: Path, kind: str) -> str:
     ("kind", "message"),
     [
         ("geographic", "is geographic (degrees)"),
+        ("geocentric", "is not a projected CRS"),
+        ("corrupt", "d.tif: GDAL cannot read its pixels"),
         ("no crs", "has no CRS"),
         ("feet", "not the metre"),
         ("rotated", "rotated, sheared or not north-up"),

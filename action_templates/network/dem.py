@@ -116,9 +116,12 @@ class Dem:
         c1 = max(min(math.ceil(col_hi - slack_x), self.columns - 1), c0 + 1)
         r1 = max(min(math.ceil(row_hi - slack_y), self.rows - 1), r0 + 1)
         window = rasterio.windows.Window(c0, r0, c1 - c0 + 1, r1 - r0 + 1)
-        with _open(rasterio, self.path) as dataset:
-            band = dataset.read(1, window=window, masked=True)
-            scale, offset = dataset.scales[0], dataset.offsets[0]
+        try:
+            with _open(rasterio, self.path) as dataset:
+                band = dataset.read(1, window=window, masked=True)
+                scale, offset = dataset.scales[0], dataset.offsets[0]
+        except rasterio.errors.RasterioIOError as exc:  # its header read, its pixels do not
+            raise DemError(f"{self.path.name}: GDAL cannot read its pixels ({exc})") from None
         values = np.ma.filled(band.astype(float), np.nan)
         missing = ~np.isfinite(values)
         if missing.any():
@@ -177,9 +180,10 @@ def open_dem(path: Path) -> Dem:
         if crs is None:
             raise DemError("it has no CRS: give it a projected one in metres (gdal_edit -a_srs)")
         if not crs.is_projected:
+            kind = "geographic (degrees)" if crs.is_geographic else "not a projected CRS"
             raise DemError(
-                f"its CRS {crs.to_string()[:60]} is geographic (degrees): reproject it to a "
-                "projected CRS in metres (gdalwarp -t_srs)"
+                f"its CRS {crs.to_string()[:60]} is {kind}: reproject it to a projected CRS "
+                "in metres (gdalwarp -t_srs)"
             )
         unit_name, factor = crs.linear_units_factor
         if not math.isclose(factor, 1.0):
