@@ -387,3 +387,39 @@ def test_the_self_survey_writes_miniseed_on_the_models_travel_times(apollo):
         assert abs(d["survey_m"] - d["true_m"]) <= 2 * d["survey_sigma_m"] + 1e-4, name
         assert not station["poorly_coupled"]
     assert abs(survey["layer"]["v1_m_s"]["value"] - 104.0) <= 3 * survey["layer"]["v1_m_s"]["sigma"]
+
+
+def test_a_run_without_a_recording_pays_nothing_for_one(tmp_path: Path):
+    """--no-record: no motion tape, no mast-camera pictures, rerun never imported; a run
+    that records has both (the events cost the run work only for a recorder that asks)."""
+    layout = _small_layout(tmp_path, receivers=1)
+    probe = f"""
+import sys
+from action_templates.cli import main
+from action_templates.robot.runtime import Robot
+from action_templates.sim.motion import MotionTape
+counts = {{"tape": 0, "pictures": 0}}
+attach, picture = MotionTape.attach.__func__, Robot.camera_image
+def counted_attach(cls, *args, **kwargs):
+    counts["tape"] += 1
+    return attach(cls, *args, **kwargs)
+def counted_picture(self, *args, **kwargs):
+    counts["pictures"] += 1
+    return picture(self, *args, **kwargs)
+MotionTape.attach = classmethod(counted_attach)
+Robot.camera_image = counted_picture
+code = main(["deploy-network", {str(layout)!r}, "--out", sys.argv[1], "--quiet", *sys.argv[2:]])
+print(code, counts["tape"], counts["pictures"], "rerun" in sys.modules)
+"""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+
+    def run(*flags: str) -> list[str]:
+        folder = str(tmp_path / ("out" + "".join(flags)))
+        done = subprocess.run(
+            ["python", "-c", probe, folder, *flags], capture_output=True, text=True, env=env
+        )
+        assert done.returncode == 0, done.stderr
+        return done.stdout.split()[-4:]
+
+    assert run("--no-record") == ["0", "0", "0", "False"]
+    assert run() == ["0", "1", "1", "True"]

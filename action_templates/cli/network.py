@@ -303,12 +303,12 @@ def _deploy(
         DeploymentProgress(bar, len(plan.steps), len(plan.receivers)),
     ]
     stationxml = out / STATIONXML_FILE if args.stationxml else None
-    # rerun takes 0.4 s to import: only a run that records pays it.
-    from ..recording.rerun_recorder import RerunRecorder
-
     seed = layout.seed if args.seed is None else args.seed
-    recorder = None if args.no_record else RerunRecorder(out / "recording.rrd", layout.name, seed)
-    if recorder is not None:
+    recorder = None
+    if not args.no_record:  # rerun takes 0.4 s to import: only a run that records pays it
+        from ..recording.rerun_recorder import RerunRecorder
+
+        recorder = RerunRecorder(out / "recording.rrd", layout.name, seed)
         observers.append(recorder)
     run = None
     try:

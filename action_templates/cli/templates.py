@@ -229,12 +229,11 @@ def _deploy_seeds(args: argparse.Namespace, soil: Soil, registry: Registry) -> l
     results."""
     results: list[SingleResult] = []
     observers = [_print_step]
-    # rerun takes 0.4 s to import: only a run that records pays it.
-    from ..recording.rerun_recorder import RerunRecorder
+    recorder = None
+    if args.record:  # rerun takes 0.4 s to import: only a run that records pays it
+        from ..recording.rerun_recorder import RerunRecorder
 
-    name = f"deploy-one-{soil.name}"
-    recorder = RerunRecorder(args.record, name, args.seed) if args.record else None
-    if recorder is not None:
+        recorder = RerunRecorder(args.record, f"deploy-one-{soil.name}", args.seed)
         observers.append(recorder)
     seed = args.seed
     with interruptible():

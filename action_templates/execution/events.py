@@ -117,6 +117,13 @@ Event = (
 Observer = Callable[[Event], None]
 
 
+def wanted(observers: Sequence[Observer], kind: type) -> bool:
+    """Return whether an observer asks for events of ``kind``: :class:`Motion` and
+    :class:`CameraView` cost the run work (the motion tape, the mast camera's pictures), so
+    a run makes them only for an observer whose ``wants`` attribute holds their class."""
+    return any(kind in getattr(observer, "wants", ()) for observer in observers)
+
+
 def emit(observers: Sequence[Observer], event: Event) -> None:
     """Tell every observer of ``event``."""
     for observer in observers:

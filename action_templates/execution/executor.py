@@ -34,6 +34,7 @@ from .events import (
     StepFinished,
     StepStarted,
     emit,
+    wanted,
 )
 from .results import ExecutionResult, StepResult
 
@@ -59,8 +60,8 @@ class Executor:
         self.planner = StepPlanner(registry, robot, sites, self.settings, output_dir)
         self.observers = list(observers)
         self.given = Given()
-        #: The scene's motion, sampled for the observers (none: no tape, no cost).
-        self.tape = MotionTape.attach(robot.scene) if self.observers else None
+        #: The scene's motion, sampled for an observer that wants it (none: no cost).
+        self.tape = MotionTape.attach(robot.scene) if wanted(self.observers, Motion) else None
 
     def emit(self, event) -> None:
         """Tell the observers of an event."""

@@ -46,7 +46,7 @@ from ..soil.parameters import Soil
 from ..soil.plant_truth import PlantTruth
 from ..soil.truth import Mismatch, plant_truth
 from ..templates.registry import Registry
-from .events import CameraView, Observer, RunDone, StationDone
+from .events import CameraView, Observer, RunDone, StationDone, wanted
 from .executor import Executor
 from .results import StepResult
 
@@ -254,6 +254,7 @@ def _run(
     tried: dict[str, list[PlannedStep]] = {name: [] for name in run.stations}
     given_up: set[str] = set()
     viewed: set[str] = set()  # the stations whose site the mast camera has shown
+    views = wanted(executor.observers, CameraView)  # pictures only for who asks for them
     while queue:
         step = queue.pop(0)
         station = _station_of(by_name, step)
@@ -271,7 +272,7 @@ def _run(
         tried[station.name].append(step)
         _record(station, result, executor.robot, plan.layout)
         arrived = result.ok and "base_x_m" in result.measurements
-        if arrived and executor.observers and station.name not in viewed:
+        if arrived and views and station.name not in viewed:
             viewed.add(station.name)
             _mast_view(executor, plan, station)
         if result.ok:

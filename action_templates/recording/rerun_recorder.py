@@ -73,6 +73,9 @@ def recording_id(name: str, seed: int | None = None) -> str:
 class RerunRecorder:
     """Writes what a run does to an .rrd file; call it with each event, then ``close()``."""
 
+    #: The events the run makes only for an observer that asks (:func:`~..execution.events.wanted`).
+    wants = frozenset({Motion, CameraView})
+
     def __init__(self, path: Path, name: str = "run", seed: int | None = None) -> None:
         self.path = Path(path)
         self.stream = rr.RecordingStream(APPLICATION, recording_id=recording_id(name, seed))
