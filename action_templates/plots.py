@@ -24,6 +24,7 @@ from matplotlib.text import Text
 from matplotlib.transforms import Bbox
 from numpy.typing import NDArray
 
+from .execution.outputs import replacing
 from .planning.planner import LANDER
 from .robot.localisation import ellipse_95
 from .soil.empirical import EmpiricalFit, stiffness_force
@@ -244,10 +245,11 @@ def plot_packings(rows: Sequence[dict]) -> Figure:
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
     """Write ``fig`` to ``path`` (its format from the suffix, PNG at 120 dpi) with tight
-    margins; return ``path``."""
+    margins, atomically and never through a link planted there; return ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120, bbox_inches="tight", pad_inches=0.05)
+    with replacing(path) as temporary:
+        fig.savefig(temporary, dpi=120, bbox_inches="tight", pad_inches=0.05)
     return path
 
 

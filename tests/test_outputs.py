@@ -131,6 +131,20 @@ def test_a_planted_report_link_is_not_written_through(tmp_path: Path):
     assert main([*args[:-1], "--seed", "3"]) == 2  # not empty now, not forced
 
 
+def test_a_planted_figure_link_is_not_written_through(tmp_path: Path):
+    out = tmp_path / "out"
+    out.mkdir()
+    target = tmp_path / "victim.txt"
+    target.write_text("precious")
+    (out / "forces.png").symlink_to(target)
+    args = ["soil", "predict", "--soil", "clay_particles", "--out", str(out), "--force"]
+    assert main(args) == 0
+    assert target.read_text() == "precious"
+    assert not (out / "forces.png").is_symlink()
+    assert (out / "forces.png").read_bytes().startswith(b"\x89PNG")
+    assert sorted(p.name for p in out.iterdir()) == ["forces.csv", "forces.png"]
+
+
 def test_stationxml_problems_are_found_before_the_run(tmp_path: Path, capsys):
     pytest.importorskip("obspy")
     out = tmp_path / "out"
