@@ -132,6 +132,24 @@ def test_plan_json_is_the_plan(tmp_path, capsys):
     ]
 
 
+def test_a_layout_the_pddl_export_cannot_name_is_refused_before_anything_is_printed(
+    tmp_path, capsys
+):
+    layout = tmp_path / "twins.yaml"
+    text = APOLLO.read_text().replace("{name: G2,", "{name: g1, code: G2,")
+    layout.write_text(text)
+    line = 1 + next(i for i, t in enumerate(text.splitlines()) if "{name: g1," in t)
+    assert main(["plan", str(layout), "--json"]) == 0  # without --out nothing is exported
+    capsys.readouterr()
+    out = tmp_path / "p"
+    assert main(["plan", str(layout), "--json", "--out", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err.startswith(f"{layout}:{line}: receivers[1].name: 'g1' differs from 'G1'")
+    assert captured.err.count("\n") == 1
+    assert list(out.iterdir()) == []
+
+
 def _fit_data(tmp_path: Path) -> Path:
     data = tmp_path / "d.csv"
     data.write_text("depth_m,force_n\n" + "".join(f"{d / 100},{d}\n" for d in range(1, 10)))

@@ -120,16 +120,17 @@ def run_plan(args: argparse.Namespace) -> int:
         plan = plan_network(layout, registry)
         used, warnings = _user_templates(registry, plan)
         document = plan_document(plan, warnings)
+        text = json.dumps(document, indent=2, ensure_ascii=False)
+        if args.out:  # built before anything is printed: an export it refuses prints nothing
+            headers = [t.header for t in registry.templates.values()]
+            texts = {"plan.json": text + "\n", **pddl_files(plan, registry.vocabulary, headers)}
         for warning in warnings:
             warn(warning)
-        text = json.dumps(document, indent=2, ensure_ascii=False)
         if args.json:
             print(text)
         else:
             _print_plan(plan, document, used)
         if args.out:
-            headers = [t.header for t in registry.templates.values()]
-            texts = {"plan.json": text + "\n", **pddl_files(plan, registry.vocabulary, headers)}
             written = [write_text(args.out / name, texts[name]) for name in PLAN_FILES]
             if not args.json:
                 say("wrote " + ", ".join(str(p) for p in written))

@@ -36,7 +36,7 @@ import math
 import re
 from collections.abc import Iterable, Mapping
 
-from ..errors import PlanningError
+from ..errors import InputError, PlanningError
 from ..model.actions import TemplateHeader
 from ..model.logic import Fact, Literal, Vocabulary
 from .planner import ROVER, NetworkPlan, place_object, site_object
@@ -223,12 +223,31 @@ def _station_deployed(plan: NetworkPlan) -> set[Fact]:
     return facts
 
 
+def _check_receiver_names(plan: NetworkPlan) -> None:
+    """Raise :class:`InputError` at the layout's first receiver whose name differs from an
+    earlier one's only in case: its site object could not be named in PDDL."""
+    layout = plan.layout
+    seen: dict[str, str] = {}
+    for i, receiver in enumerate(layout.receivers):
+        key = receiver.name.lower()
+        if key in seen:
+            raise InputError(
+                layout.path,
+                layout.lines.get(receiver.name),
+                f"receivers[{i}].name",
+                f"{receiver.name!r} differs from {seen[key]!r} only in case, which PDDL "
+                "names ignore (rename a receiver)",
+            )
+        seen[key] = receiver.name
+
+
 def problem_pddl(domain: str, plan: NetworkPlan, roads: Roads, costs: bool = True) -> str:
     """Return the PDDL problem of a planned network whose rover may drive along ``roads``;
     with ``costs`` each drive costs its length (cm) and the metric is the total."""
     names = [name.lower() for name in plan.objects]  # PDDL names ignore case
     twins = sorted({n for n in names if names.count(n) > 1})
     if twins:
+        _check_receiver_names(plan)
         raise PlanningError(
             f"cannot export PDDL: the objects {', '.join(twins)} differ only in case "
             "(rename a receiver)"
