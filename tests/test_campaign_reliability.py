@@ -136,6 +136,15 @@ def test_a_folder_that_is_no_campaign_is_refused(tmp_path: Path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
 
 
+def test_a_lock_left_by_a_killed_run_does_not_block_a_campaign(tmp_path: Path, capsys):
+    out = tmp_path / "c2"
+    out.mkdir()
+    (out / ".lock").touch()  # what a killed run leaves: a lock nobody holds
+    assert main([*_campaign("clay_particles", trials=1), "--out", str(out), "--resume"]) == 0
+    assert len(_rows(out)) == 1
+    assert not (out / ".lock").exists()
+
+
 def test_a_folder_another_run_writes_into_is_refused(tmp_path: Path):
     record_campaign(tmp_path, campaign_identity(_trials(2)))
     busy = pytest.raises(InputError, match="another run is writing into it")

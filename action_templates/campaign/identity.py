@@ -17,7 +17,7 @@ from typing import Any
 
 from .. import __version__
 from ..errors import InputError
-from ..execution.outputs import write_text
+from ..execution.outputs import holds_files, write_text
 from .draws import Variation
 from .trials import InsertionTrial, NetworkTrial
 
@@ -89,7 +89,7 @@ def check_folder(out: Path, identity: dict[str, Any]) -> None:
         raise InputError(out, None, "--out", "exists and is not a folder")
     record = out / IDENTITY_FILE
     if not record.is_file():
-        if out.is_dir() and any(out.iterdir()):
+        if holds_files(out):
             raise InputError(
                 out, None, "--out", f"not empty and not a campaign folder (no {IDENTITY_FILE})"
             )
