@@ -12,6 +12,8 @@ from __future__ import annotations
 import shutil
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import TextIO
 
 from .execution.events import Event, RunDone, StationDone, StepFinished, StepStarted
@@ -46,6 +48,7 @@ class ProgressBar:
         self.quiet = quiet
         self.started = time.monotonic()
         self._last: tuple[str, int, str] | None = None
+        self._fraction = 0.0  # the fraction last reported
         self._drawn = 0  # characters of the line now on a terminal
         self._tty = self.stream.isatty()
 
@@ -55,6 +58,7 @@ class ProgressBar:
         if self.quiet:
             return
         fraction = min(1.0, max(0.0, fraction))
+        self._fraction = fraction
         percent = int(100 * fraction)
         key = (phase, percent, note) if self._tty else (phase, percent // 10, "")
         if self._last == key:
@@ -81,6 +85,21 @@ class ProgressBar:
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
+
+    def stop(self) -> None:
+        """End the display with ``stopped`` at the fraction last reported."""
+        self("stopped", self._fraction)
+
+    @contextmanager
+    def running(self) -> Iterator[ProgressBar]:
+        """Yield the bar; end it with ``done`` when the block ends, with ``stopped`` when it
+        raises (a signal, a fault), so that the error starts on a line of its own."""
+        try:
+            yield self
+        except BaseException:
+            self.stop()
+            raise
+        self("done", 1.0)
 
     def clear(self) -> None:
         """Blank the line on a terminal, so that other output starts on a clean line (the

@@ -177,7 +177,9 @@ def test_a_non_empty_out_is_refused_before_any_work(tmp_path, capsys, command, w
     (out / "earlier.txt").write_text("keep")
     command = [str(_fit_data(tmp_path)) if c == "DATA" else c for c in command]
     assert main([*command, "--out", str(out)]) == 2
-    err = capsys.readouterr().err
+    captured = capsys.readouterr()
+    err = captured.err
+    assert captured.out == ""  # nothing done, nothing printed
     assert err.startswith(f"{out}: --out: ") and err.count("\n") == 1
     assert "not empty" in err and why in err
     assert sorted(p.name for p in out.iterdir()) == ["earlier.txt"]
@@ -247,6 +249,36 @@ def test_the_progress_line_estimates_the_time_left(monkeypatch):
     narrow = _Terminal()
     ProgressBar("deploy", narrow)("trials", 0.5, "step 3: insert(rover, g1, site_G1)")
     assert len(narrow.getvalue()) == len("\r") + 39
+
+
+def test_a_running_bar_ends_done_or_stopped_where_it_was():
+    terminal = _Terminal()
+    bar = ProgressBar("campaign", terminal)
+    with pytest.raises(KeyboardInterrupt), bar.running():
+        bar("trials", 0.4)
+        raise KeyboardInterrupt
+    last = terminal.getvalue().split("\r")[-1]
+    assert last.endswith("\n") and "stopped" in last and " 40%" in last
+    finished = _Terminal()
+    with ProgressBar("campaign", finished).running() as bar:
+        bar("trials", 0.4)
+    assert finished.getvalue().split("\r")[-1].rstrip().endswith("done")
+
+
+def test_an_interrupted_campaign_ends_its_progress_line(tmp_path, capsys, monkeypatch):
+    from action_templates.cli import campaign
+    from action_templates.execution.interrupts import Interrupted
+
+    def stopped(trials, executor, out, progress):
+        progress("trials", 0.5)
+        raise Interrupted(2)
+
+    monkeypatch.setattr(campaign, "run_campaign", stopped)
+    args = ["campaign", "--soil", "clay_particles", "--trials", "2", "--out", str(tmp_path / "c")]
+    assert main(args) == 130
+    lines = capsys.readouterr().err.splitlines()
+    assert lines[-2].startswith("campaign clay_particles stopped ") and " 50%" in lines[-2]
+    assert lines[-1].startswith("interrupted by SIGINT with 0 of 2 trials kept")
 
 
 def test_progress_off_a_terminal_is_plain_lines_and_quiet_is_nothing():

@@ -277,7 +277,8 @@ def test_an_interrupted_experiment_writes_the_soils_finished(tmp_path: Path, cap
     assert "--out: is not empty" in _one_line(capsys)
     _real_then(monkeypatch, experiment, "run_suite", signal.SIGTERM)
     assert main([*args, "--force"]) == 143
-    err = capsys.readouterr().err.splitlines()[-1]
+    stopped, err = capsys.readouterr().err.splitlines()[-2:]
+    assert stopped.startswith("experiment stopped ")  # the progress display is ended
     assert (
         err
         == f"interrupted by SIGTERM after 1 of 2 soils (clay_particles); their trials are in {out}"

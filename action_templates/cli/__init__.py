@@ -56,7 +56,9 @@ def commands_of(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.argv = argv  # the command as given, for the files that record it
     set_verbosity(args)
     try:
         return int(args.run(args) or 0)

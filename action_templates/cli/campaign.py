@@ -151,9 +151,8 @@ def run_campaign_command(args: argparse.Namespace) -> int:
     bar = progress_bar(f"campaign {name}")
     with interruptible():
         try:
-            with _executor(args) as executor:  # a signal ends the workers at once
+            with bar.running(), _executor(args) as executor:  # a signal ends the workers
                 rows = run_campaign(trials, executor, out, bar)
-            bar("done", 1.0)
         except Interrupted as stop:  # printed with this, exit 130 or 143
             kept = len(kept_rows(out / TRIALS_FILE)[1])
             stop.detail = (

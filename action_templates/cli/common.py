@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from ..errors import InputError
 from ..execution.outputs import OutputFolder, check_empty
 from ..progress import ProgressBar
+from ..soil.parameters import Soil, resolve_soil
 
 QUIET, NORMAL, VERBOSE = 0, 1, 2
 _level = NORMAL
@@ -127,3 +130,15 @@ def check_fresh(args: argparse.Namespace, out: Path) -> None:
     command whose own code locks the folder)."""
     allowed, how = _allowed(args)
     check_empty(out, allowed, how=how)
+
+
+def resolve_soils(names: Sequence[str] | None, default: Iterable[str]) -> list[Soil]:
+    """Return the soils a repeatable ``--soil`` names (or ``default``'s), refusing one
+    given twice (its outputs would overwrite each other)."""
+    soils = [resolve_soil(name) for name in names or default]
+    seen: set[str] = set()
+    for soil in soils:
+        if soil.name in seen:
+            raise InputError("--soil", None, "soil", f"{soil.name} is given twice")
+        seen.add(soil.name)
+    return soils

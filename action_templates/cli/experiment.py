@@ -38,7 +38,7 @@ from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, Soil, resolve_soil
 from ..soil.truth import TRUTH_BUILDERS
-from .common import add_out, output_folder, plural, progress_bar, say, verdict
+from .common import add_out, output_folder, plural, progress_bar, resolve_soils, say, verdict
 
 TRUTH_CHOICES = ("default", *TRUTH_BUILDERS)
 #: The recording ``experiment --record`` writes into its --out folder.
@@ -180,7 +180,7 @@ def run_experiment(args: argparse.Namespace) -> int:
         )
     if args.packings < 1:
         raise InputError("--packings", None, "packings", f"must be at least 1, got {args.packings}")
-    soils = [resolve_soil(name) for name in args.soil or PAPER_SOILS]
+    soils = resolve_soils(args.soil, PAPER_SOILS)
     settings = SuiteSettings(
         controllers=tuple(args.controllers),
         truth=args.truth,
@@ -197,9 +197,9 @@ def run_experiment(args: argparse.Namespace) -> int:
         bar = progress_bar("experiment")
         with interruptible():
             try:
-                for k, soil in enumerate(soils):  # soil by soil: a signal keeps those finished
-                    runs += run_suite([soil], settings, _overall(bar, k, len(soils)))
-                bar("done", 1.0)
+                with bar.running():
+                    for k, soil in enumerate(soils):  # soil by soil: a signal keeps those done
+                        runs += run_suite([soil], settings, _overall(bar, k, len(soils)))
             except Interrupted as exc:
                 finished = [soil for soil in soils if any(r.soil == soil.name for r in runs)]
                 if runs:
@@ -307,15 +307,14 @@ def run_identify(args: argparse.Namespace) -> int:
             folder.enter_context(output_folder(args))
         settings = SuiteSettings(truth=args.truth, mismatch=args.mismatch, seed=args.seed)
         truth = soil_truth(soil, settings)
-        bar = progress_bar(f"identify {soil.name}")
-        found = identify(
-            truth,
-            [v / 1000.0 for v in args.velocities],
-            force_noise_n=args.noise,
-            seed=args.seed,
-            progress=bar,
-        )
-        bar("done", 1.0)
+        with progress_bar(f"identify {soil.name}").running() as bar:
+            found = identify(
+                truth,
+                [v / 1000.0 for v in args.velocities],
+                force_noise_n=args.noise,
+                seed=args.seed,
+                progress=bar,
+            )
         fit = found.fit
         say(f"plant: {truth.description}")
         speeds = ", ".join(f"{v:g}" for v in args.velocities)

@@ -9,6 +9,7 @@ import io
 import shlex
 import sys
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,13 @@ from ..csvio import read_table
 from ..errors import InputError
 from ..execution.outputs import write_text
 from ..plots import ForceCurve, plot_fit, plot_force_curves, save_figure
-from ..soil.dem import DemProfileModel, DemSettings, run_dem_ensemble, run_dem_profile
+from ..soil.dem import (
+    DemProfileModel,
+    DemSettings,
+    read_dem_trace,
+    run_dem_ensemble,
+    run_dem_profile,
+)
 from ..soil.empirical import fit_c1_c2, uncertainty_text
 from ..soil.feme import SPIKE_LENGTH_M, beta_range_deg, critical_n_factors, n_factors
 from ..soil.models import MODEL_BUILDERS, build_model
@@ -28,6 +35,7 @@ from .common import (
     plural,
     progress_bar,
     quiet,
+    resolve_soils,
     say,
     verdict,
     warn,
@@ -167,9 +175,13 @@ def register(commands: argparse._SubParsersAction) -> None:
 def _dem_ensemble(soil: Soil, args, settings: DemSettings, progress, command: str) -> int:
     """Run and sum up an ensemble of packings."""
     began = time.perf_counter()
-    traces = run_dem_ensemble(
-        soil, args.out, args.seeds, settings, args.jobs, progress, {"command": command}
-    )
+    kept = [seed for seed in args.seeds if (args.out / f"seed_{seed}.csv").is_file()]
+    if kept:
+        say(f"kept {plural(len(kept), 'packing')} already in {args.out} (--resume)")
+    with progress.running():
+        traces = run_dem_ensemble(
+            soil, args.out, args.seeds, settings, args.jobs, progress, {"command": command}
+        )
     model = DemProfileModel(traces[0], traces[1:])
     fit = model.quadratic
     peaks = np.array([t.force_n.max() for t in traces])
@@ -192,40 +204,58 @@ def _dem_ensemble(soil: Soil, args, settings: DemSettings, progress, command: st
     return 0
 
 
-def _soils(names: list[str]) -> list[Soil]:
-    return [resolve_soil(name) for name in names or shipped_soil_names()]
-
-
 def run_predict(args: argparse.Namespace) -> int:
     """Print (and write) the force against depth for every soil and model."""
     if not 0.0 < args.depth_max <= 1.0:
         raise InputError("--depth-max", None, "depth_max", "must lie in (0, 1] m")
     if not 2 <= args.points <= MAX_POINTS:
         raise InputError("--points", None, "points", f"from 2 to {MAX_POINTS} depths")
+    soils = resolve_soils(args.soil, shipped_soil_names())
+    with ExitStack() as folder:
+        if args.out:  # checked before any work
+            folder.enter_context(output_folder(args))
+        depth, curves = _predictions(soils, args)
+        _print_predictions(depth, curves)
+        if args.out:
+            _write_predictions(curves, depth, args.out)
+    names = {soil.name for soil, _, _ in curves}
+    verdict(f"{plural(len(curves), 'force curve')} of {plural(len(names), 'soil')}")
+    return 0
+
+
+def _predictions(
+    soils: list[Soil], args: argparse.Namespace
+) -> tuple[np.ndarray, list[tuple[Soil, str, np.ndarray]]]:
+    """Return the depths (m) and each soil's force curves (soil, model, force N) for the
+    models asked; a pair without its model is skipped and said so, none left is an
+    InputError."""
     depth = np.linspace(0.0, args.depth_max, args.points)
-    pairs = [(soil, name) for soil in _soils(args.soil) for name in args.model or ["preferred"]]
-    curves: list[tuple[Soil, str, np.ndarray]] = []
+    pairs = [(soil, name) for soil in soils for name in args.model or ["preferred"]]
+    curves, skipped = [], []
     for soil, name in pairs:
         try:
             model = build_model(name, soil)
         except InputError as exc:
             if len(pairs) == 1:
                 raise
-            warn(f"skipped {soil.name} with {name}: {exc.message}")
+            skipped.append(f"{soil.name} with {name}: {exc.message}")
             continue
         curves.append((soil, model.name, model.force(depth)))
-    marks = [args.depth_max * k / 3.0 for k in (1, 2, 3)]
+    if not curves:  # an error, shown even when quiet
+        raise InputError("(arguments)", None, "model", "every curve skipped: " + "; ".join(skipped))
+    for reason in skipped:
+        warn(f"skipped {reason}")
+    return depth, curves
+
+
+def _print_predictions(depth: np.ndarray, curves: list[tuple[Soil, str, np.ndarray]]) -> None:
+    """Print each curve's force (N) at a third, two thirds and all of the deepest depth."""
+    marks = [depth[-1] * k / 3.0 for k in (1, 2, 3)]
     columns = "".join(f"{f'F({m * 1000:.0f} mm) [N]':>15}" for m in marks)
     say(f"{'soil':<18}{'model':<13}{'g [m/s²]':>9}{columns}")
     for soil, name, force in curves:
         values = "".join(f"{np.interp(m, depth, force):15.3f}" for m in marks)
         say(f"{soil.name:<18}{name:<13}{soil.gravity_m_s2:9.3f}{values}")
-    if args.out:
-        with output_folder(args):
-            _write_predictions(curves, depth, args.out)
-    soils = {soil.name for soil, _, _ in curves}
-    verdict(f"{plural(len(curves), 'force curve')} of {plural(len(soils), 'soil')}")
-    return 0
 
 
 def _write_predictions(curves: list[tuple[Soil, str, np.ndarray]], depth, out: Path) -> None:
@@ -284,21 +314,24 @@ def run_fit(args: argparse.Namespace) -> int:
     """Fit C1, C2 to a CSV of depth_m, force_n and print it as a soil-file block."""
     table = read_table(args.data, ("depth_m", "force_n"))
     depth, force = table.columns["depth_m"], table.columns["force_n"]
-    try:
-        fit = fit_c1_c2(depth, force)
-    except ValueError as exc:
-        raise InputError(args.data, None, "depth_m", str(exc)) from None
-    say(f"samples: {fit.samples} with depth > 0 (of {depth.size})")
-    say(f"C1 = {fit.c1_n_m2:.4g} N/m²   {uncertainty_text(fit.se_c1_n_m2)}")
-    say(f"C2 = {fit.c2_n_m:.4g} N/m    {uncertainty_text(fit.se_c2_n_m)}")
-    say(f"R² = {fit.r_squared:.4f}, residual RMS = {fit.rms_n:.4g} N")
-    say()
-    say(fit.yaml_block(), end="")
-    if args.out:
-        with output_folder(args):
+    with ExitStack() as folder:
+        if args.out:  # checked before any work
+            folder.enter_context(output_folder(args))
+        try:
+            fit = fit_c1_c2(depth, force)
+        except ValueError as exc:
+            raise InputError(args.data, None, "depth_m", str(exc)) from None
+        say(f"samples: {fit.samples} with depth > 0 (of {depth.size})")
+        say(f"C1 = {fit.c1_n_m2:.4g} N/m²   {uncertainty_text(fit.se_c1_n_m2)}")
+        say(f"C2 = {fit.c2_n_m:.4g} N/m    {uncertainty_text(fit.se_c2_n_m)}")
+        say(f"R² = {fit.r_squared:.4f}, residual RMS = {fit.rms_n:.4g} N")
+        say()
+        say(fit.yaml_block(), end="")
+        if args.out:
             plot = args.out / FIT_PNG
             save_figure(plot_fit(depth, force, fit, f"Empirical fit of {args.data.name}"), plot)
             block = write_text(args.out / EMPIRICAL_FILE, fit.yaml_block())
+    if args.out:
         say(f"wrote {plot}, {block}", file=sys.stderr)  # stdout stays a block to paste
     if quiet():
         verdict(f"C1 = {fit.c1_n_m2:.4g} N/m², C2 = {fit.c2_n_m:.4g} N/m, R² = {fit.r_squared:.4f}")
@@ -325,15 +358,20 @@ def run_dem_profile_command(args: argparse.Namespace) -> int:
         raise InputError("(arguments)", None, "dem-profile", str(exc)) from None
     if args.jobs < 1:
         raise InputError("--jobs", None, "jobs", "must be at least 1")
-    command = "action-templates soil dem-profile " + shlex.join(sys.argv[3:])
+    command = "action-templates " + shlex.join(args.argv)
     progress = progress_bar(f"yade {soil.name}")
     with output_folder(args):
         if args.seeds:
             return _dem_ensemble(soil, args, settings, progress, command)
         path = args.out / f"seed_{args.seed}.csv"
-        trace = run_dem_profile(soil, path, settings, progress, header={"command": command})
+        if args.resume and path.is_file():
+            trace = read_dem_trace(path)
+            say(f"kept {path} (--resume): {trace.depth_m.size} samples")
+        else:
+            with progress.running():
+                trace = run_dem_profile(soil, path, settings, progress, {"command": command})
+            say(f"wrote {path}: {trace.depth_m.size} samples, {trace.meta.get('spheres')} spheres")
         fit = trace.fit()
-        say(f"wrote {path}: {trace.depth_m.size} samples, {trace.meta.get('spheres')} spheres")
         say(f"R² = {fit.r_squared:.3f}, residual RMS = {fit.rms_n:.3g} N (discontinuous soil)")
         figure = plot_fit(
             trace.depth_m,

@@ -58,8 +58,8 @@ def _dem(soil: Soil) -> ForceModel:
             soil.path or soil.name,
             None,
             "dem.profile",
-            f"no such trace file {soil.dem.profile}: make it with 'action-templates soil "
-            f"dem-profile {soil.name} --out {soil.dem.profile}'",
+            f"no such trace file {soil.dem.profile}: make one with 'action-templates soil "
+            f"dem-profile --soil {soil.name} --out DIR' and move DIR/seed_1.csv there",
         )
     return DemProfileModel(read_dem_trace(soil.dem.profile))
 
