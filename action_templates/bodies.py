@@ -14,6 +14,9 @@ DECK_HEIGHT_M = 0.25
 #: (NASA, Mars 2020 Perseverance rover, "Mobility" fact sheet). A drive takes its length
 #: over this in simulated time (the base moves kinematically, nothing is stepped).
 ROVER_SPEED_M_S = 0.042
+#: How far the rover's wheels stand from its centre, m (``worlds/rover.urdf``: 0.45 m ahead
+#: or behind, 0.56 m aside): a turn on the spot rolls each wheel this far a radian.
+ROVER_TURN_RADIUS_M = 0.72
 #: The flange (tool mounting face), m along link 7's z axis from its frame.
 FLANGE_OFFSET_M = 0.045
 

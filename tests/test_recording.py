@@ -5,6 +5,7 @@ unique recording id per run."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -95,21 +96,37 @@ def test_the_motion_is_sampled_at_30_hz_of_sim_time_on_both_timelines(recorded):
 
 
 def test_the_rover_drives_between_sites_in_simulated_time(recorded):
-    """A drive takes its length over the rover's speed; the rover is seen moving along the
-    leg every quarter metre, the rack's geophones riding with it."""
+    """A drive takes its way's length over the rover's speed (and its turns); the rover is
+    seen rolling along it, never sideways, at a sample every quarter metre of roll, the
+    rack's geophones riding with it."""
     run, path, _ = recorded
-    base = read_columns(path, "Transform3D:translation")["/world/rover/pose"]
-    rack = read_columns(path, "Transform3D:translation")["/world/geophones/g2/pose"]
+    translations = read_columns(path, "Transform3D:translation")
+    base = translations["/world/rover/pose"]
+    turns = read_columns(path, "Transform3D:quaternion")["/world/rover/pose"]
     for result in (r for r in run.steps if r.template == "drive_to"):
         distance = result.measurements["distance_m"]
         assert result.sim_time_s >= distance / ROVER_SPEED_M_S
         on_leg = base["step"] == result.index + 1
-        x = np.array([v[0] for v in np.asarray(base["values"])[on_leg]])
-        assert len(x) >= distance / TRAVEL_SAMPLE_M
-        assert np.all(np.diff(x) >= 0) and np.diff(x).max() <= TRAVEL_SAMPLE_M + 1e-9
-        if result.index == 0:  # the first leg: g2 still rides in the rack, 0.25 m a sample
-            ridden = np.array([v[0] for v in np.asarray(rack["values"])[rack["step"] == 1]])
-            assert ridden.max() - ridden.min() == pytest.approx(x.max() - x.min(), abs=0.3)
+        xy = np.asarray(base["values"])[on_leg][:, :2]
+        # yaw from the quaternion about z: (0, 0, sin ψ/2, cos ψ/2)
+        quaternions = np.asarray(turns["values"])[on_leg]
+        yaw = 2 * np.arctan2(quaternions[:, 2], quaternions[:, 3])
+        steps = np.diff(xy, axis=0)
+        lengths = np.hypot(steps[:, 0], steps[:, 1])
+        assert len(xy) >= distance / TRAVEL_SAMPLE_M
+        assert lengths.max() <= TRAVEL_SAMPLE_M + 1e-9
+        assert lengths.sum() == pytest.approx(distance, abs=TRAVEL_SAMPLE_M)
+        for k in np.flatnonzero(lengths > 0.01):  # rolling: along its heading, before or after
+            heading = math.atan2(steps[k, 1], steps[k, 0])
+            off = [abs((heading - a + math.pi) % (2 * math.pi) - math.pi) for a in yaw[k : k + 2]]
+            assert min(off) < 1e-4, (result.action, k, off)  # float32 in the file
+        if result.index == 0:  # the first leg: g2 still rides in the rack
+            rack = translations["/world/geophones/g2/pose"]
+            ridden = np.asarray(rack["values"])[rack["step"] == 1][:, :2]
+            # its slot turns with the rover on the spot (about 0.5 m off its centre), so it
+            # moves as far, to within the slot's swing
+            moved = np.hypot(*(ridden[-1] - ridden[0]))
+            assert moved == pytest.approx(np.hypot(*(xy[-1] - xy[0])), abs=1.0)
 
 
 def test_the_spike_is_seen_going_in(recorded):

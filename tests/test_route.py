@@ -153,3 +153,26 @@ def test_one_point_heights_slopes_and_clearances_are_the_arrays_to_the_bit(terra
         assert terrain.clearance_at(x, y) == float(terrain.rock_clearance_m(x, y))
     bare = Terrain(TerrainSpec((10.0, 10.0), (0.0, 0.0), 0.25, 0.0, 0, 0), 1)
     assert bare.clearance_at(1.0, 2.0) == math.inf == float(bare.rock_clearance_m(1.0, 2.0))
+
+
+def test_a_drives_way_goes_round_the_wall_by_the_cheapest_cells(walled):
+    """The way a drive follows from A to B, 4 m apart across the wall: round its open end
+    (the search grown past its first bound), cell to cell, as cheap as networkx's path; the
+    straight line where nothing joins them."""
+    graph = TraversabilityGraph(walled)
+    start, end = (8.0, 0.0), (12.0, 0.0)
+    way = graph.way(start, end)
+    assert way[0] == start and way[-1] == end
+    assert max(y for _, y in way) >= 12.0  # round the wall's open end
+    reference, xs, ys, _ = reference_graph(walled)
+
+    def cell(p):
+        return (int(np.argmin(np.abs(xs - p[0]))), int(np.argmin(np.abs(ys - p[1]))))
+
+    cost = nx.dijkstra_path_length(reference, cell(graph.xy(graph.node(start))), cell(end))
+    assert path_cost(graph, way) == pytest.approx(cost, rel=1e-12)
+    shut = [{"center": [3.0 * math.cos(a), 3.0 * math.sin(a)], "radius_m": 0.6} for a in
+            np.radians(np.arange(0, 360, 10))]  # fmt: skip
+    ring = TraversabilityGraph(Terrain(TerrainSpec((30.0, 20.0), (0.0, 0.0), 0.25, 0.0, 0,
+                                                   tuple(shut)), 1))  # fmt: skip
+    assert ring.way((0.0, 0.0), (10.0, 0.0)) == ((0.0, 0.0), (10.0, 0.0))

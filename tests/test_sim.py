@@ -392,3 +392,24 @@ def test_the_racks_geophones_ride_out_of_the_simulation_until_grasped():
         np.testing.assert_allclose(position, scene.slot_pose(0)[0], atol=1e-9)  # where it rode
     finally:
         scene.close()
+
+
+def test_a_drive_rolls_along_its_way_and_turns_on_the_spot():
+    """Three metres east, a quarter turn, four north, a quarter turn to face west: 7 m of
+    roll and two quarter turns of the wheels about the centre, at the wheels' speed."""
+    import math
+
+    from action_templates.sim.drive import Drive
+
+    speed, radius = 0.5, 0.8
+    drive = Drive.along((0.0, 0.0, 0.0), [(3.0, 0.0), (3.0, 4.0)], math.pi, speed, radius)
+    assert drive.rolled_m == pytest.approx(7.0)
+    assert drive.duration_s == pytest.approx((7.0 + radius * math.pi) / speed)
+    assert drive.pose_at(3.0) == pytest.approx((1.5, 0.0, 0.0))  # half way along the first
+    in_turn = (3.0 + radius * math.pi / 4) / speed  # half way round the first turn
+    assert drive.pose_at(in_turn) == pytest.approx((3.0, 0.0, math.pi / 4))
+    x, y, yaw = drive.pose_at(drive.duration_s + 1.0)
+    assert (x, y, math.cos(yaw), math.sin(yaw)) == pytest.approx((3.0, 4.0, -1.0, 0.0), abs=1e-12)
+    # Turns go the short way: from 3.0 rad to face −3.0 rad is 0.28 rad, not 6.
+    short = Drive.along((0.0, 0.0, 3.0), [(math.cos(-3.0), math.sin(-3.0))], -3.0, speed, radius)
+    assert short.duration_s == pytest.approx((1.0 + radius * (2 * math.pi - 6.0)) / speed)

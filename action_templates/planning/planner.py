@@ -376,10 +376,16 @@ class _OnDemand(Mapping[str, Any]):
         return len(self._sources)
 
 
-def site_map(layout: Layout, terrain: Terrain, receivers: Sequence[PlacedReceiver]) -> SiteMap:
+def site_map(
+    layout: Layout,
+    terrain: Terrain,
+    receivers: Sequence[PlacedReceiver],
+    graph: TraversabilityGraph,
+) -> SiteMap:
     """Return the rover's map of the network's places: positions, retry points (each site's
-    found when first asked for), the source distance check, where the base may stand, and
-    the controller's soil model at a point."""
+    found when first asked for), the source distance check, where the base may stand, the
+    drivable way between two points (on ``graph``) and the controller's soil model at a
+    point."""
     planned = {site_object(r.name): r.planned for r in receivers}
 
     @cache
@@ -397,6 +403,7 @@ def site_map(layout: Layout, terrain: Terrain, receivers: Sequence[PlacedReceive
         distance_error=lambda site, xy: distance_error(layout, planned[site], xy),
         distance_bound=lambda site, xy, cov: distance_bound_95(layout, planned[site], xy, cov),
         can_stand=lambda x, y: can_stand(terrain, x, y),
+        way=graph.way,
     )
 
 
@@ -415,7 +422,7 @@ def plan_network(layout: Layout, registry: Registry, robot=None) -> NetworkPlan:
     legs = graph.tour(layout.lander, [(r.name, r.site) for r in receivers], layout.rack_capacity)
     objects, initial = symbolic_problem(registry, [r.name for r in receivers], layout.rack_capacity)
     network_goals = _check_goals(registry, layout, objects)
-    sites = site_map(layout, terrain, receivers)
+    sites = site_map(layout, terrain, receivers, graph)
     settings = layout_settings(layout)
     start = (layout.lander[0] - PARK_OFFSET_M, layout.lander[1], 0.0)
     own_robot = robot is None

@@ -143,6 +143,19 @@ class TraversabilityGraph:
         )
         return costs, predecessors
 
+    def way(self, start: XY, end: XY) -> tuple[XY, ...]:
+        """Return the drivable way from ``start`` to ``end`` (m): through the cells of the
+        cheapest path between their nearest passable cells, as the tour's legs go; the
+        straight line when no drivable path joins them. The search is bounded to what the
+        way needs (a limit from the straight distance, grown fourfold until it is found)."""
+        source, target = self.node(start), self.node(end)
+        first = 2.0 * math.dist(start, end) + 4.0 * self.step_m
+        for limit in (first, 4 * first, 16 * first, np.inf):
+            costs, tree = self.search(source, limit)
+            if np.isfinite(costs[target]):
+                return self.leg(("", start), ("", end), _tree_path(tree, target)).path
+        return (start, end)
+
     def leg(self, start: tuple[str, XY], end: tuple[str, XY], nodes: Sequence[int]) -> Leg:
         """Return the leg from ``start`` to ``end`` (name, position) through the cells of
         ``nodes``, its length measured along them, m."""

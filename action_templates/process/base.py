@@ -219,7 +219,8 @@ class SiteMap:
     site's geophone stood at ``xy`` (m), ``distance_bound(site, xy, covariance)`` its 95 %
     bound when ``xy`` is an estimate with that covariance (m²); ``can_stand(x, y)`` says
     whether the rover's base may stop there (drivable ground, clear of rocks);
-    ``soil_law_at(x, y)`` is the controller's soil model there.
+    ``soil_law_at(x, y)`` is the controller's soil model there; ``way(a, b)`` the waypoints
+    a drive from ``a`` to ``b`` follows, both included (the straight line by default).
     """
 
     places: Mapping[str, XY]
@@ -228,6 +229,7 @@ class SiteMap:
     distance_error: Callable[[str, XY], float] = no_distance_error
     distance_bound: Callable[[str, XY, np.ndarray], float] = no_distance_bound
     can_stand: Callable[[float, float], bool] = lambda x, y: True
+    way: Callable[[XY, XY], tuple[XY, ...]] = lambda a, b: (a, b)
 
 
 @dataclass(frozen=True)

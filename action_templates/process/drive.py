@@ -1,7 +1,9 @@
 """``drive_to``: move the rover to a base pose from which its arm reaches a location.
 
-The base is moved kinematically (no wheel-soil simulation): the arm folds, the pose is set,
-and the odometry gains its drift. The options are base poses ``reach_m`` short of the
+The base is moved kinematically (no wheel-soil simulation): the arm folds, the rover drives
+the drivable way from where it believes it stands (the traversability graph's, as the
+planner's tour goes: :attr:`~.base.SiteMap.way`) in simulated time, and the odometry gains
+its drift over the distance driven. The options are base poses ``reach_m`` short of the
 location, facing it: first along the way from where the rover stands, then turned by 30°
 steps either way up to a half turn, each only where the base may stand (drivable ground
 clear of rocks, in the map). The lander is approached like a site.
@@ -63,7 +65,8 @@ class DriveTo:
         """Drive to the option's base pose; report where the rover believes it stopped."""
         robot = situation.robot
         x, y, yaw = option.poses["base"]
-        driven = robot.drive(x, y, yaw)
+        bx, by, _ = robot.base_pose
+        driven = robot.drive(yaw, situation.sites.way((bx, by), (x, y)))
         bx, by, byaw = robot.base_pose
         return Outcome(
             {

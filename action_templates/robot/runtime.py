@@ -25,12 +25,12 @@ Lengths in m, angles in rad, forces in N, times in s.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..bodies import DECK_HEIGHT_M, ROVER_SPEED_M_S, GeophoneGeometry
+from ..bodies import DECK_HEIGHT_M, ROVER_SPEED_M_S, ROVER_TURN_RADIUS_M, GeophoneGeometry
 from ..control.geometry import (
     quat_conjugate,
     quat_multiply,
@@ -43,6 +43,7 @@ from ..control.joint import JointController, minimum_jerk
 from ..control.state import CartesianTarget, ControlOutput, RobotState
 from ..control.trajectory import TrapezoidalMove
 from ..sim.camera import render_rgb
+from ..sim.drive import Drive
 from ..sim.scene import RACK_SLOTS, DeploymentScene
 from .frames import DOWN, FACE, STOW_POSTURE, HeldGeophone
 from .localisation import Beacon, update
@@ -308,24 +309,38 @@ class Robot:
 
         return self.follow(controller, target, move.duration_s + settle_s, on_step, stop_when)
 
-    def drive(self, x: float, y: float, yaw: float) -> float:
-        """Fold the arm and drive the base to a believed pose; return the distance driven, m.
+    def drive(self, yaw: float, way: Sequence[tuple[float, float]]) -> float:
+        """Fold the arm and drive the base along believed waypoints ``way`` (m; the first is
+        where the rover believes it stands, the last its goal), ending at heading ``yaw``
+        (rad); return the distance driven, m.
 
         The odometry gains a seeded error of ``odometry_drift`` × distance (1 σ per
-        horizontal axis): the base really stops that far from where the rover believes it is.
+        horizontal axis), growing along the way: the base really stops that far from where
+        the rover believes it is. The drive takes simulated time (:class:`~..sim.drive.Drive`
+        at the rover's speed, turning on the spot).
         """
-        x0, y0, _ = self.base_pose
         self.move_joints(STOW_POSTURE)
-        driven = math.hypot(x - x0, y - y0)
+        points = np.array([[float(x), float(y)] for x, y in way])
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))])
+        driven = float(along[-1])
+        before = self.odometry_error[:2].copy()
         drift = self.scene.rng.normal(0.0, self.odometry_drift * driven, 2)
         self.odometry_error += np.array([drift[0], drift[1], 0.0])
         self.position_covariance = self.position_covariance + (
             self.odometry_drift * driven
         ) ** 2 * np.eye(2)
-        true = self.to_truth(np.array([x, y, 0.0]))
-        tx, ty, _ = self.scene.base_pose
-        way = math.hypot(float(true[0]) - tx, float(true[1]) - ty)  # what the wheels cover
-        self.scene.travel(float(true[0]), float(true[1]), yaw, way / ROVER_SPEED_M_S)
+        share = along / driven if driven > 0 else np.ones_like(along)
+        true = points + before + share[:, None] * (self.odometry_error[:2] - before)
+        x, y, _ = self.scene.base_pose
+        self.scene.travel(
+            Drive.along(
+                (x, y, self.scene.base_pose[2]),
+                [tuple(p) for p in true[1:]],
+                yaw,
+                ROVER_SPEED_M_S,
+                ROVER_TURN_RADIUS_M,
+            )
+        )
         self.idle(0.1)
         return driven
 

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from ..bodies import DECK_HEIGHT_M
 from ..paths import WORLDS_DIR
 from .arm import ARM_URDF, Arm
+from .drive import Drive
 from .geophone import GEOPHONE_URDF, Geophone
 from .world import World
 
@@ -146,29 +147,22 @@ class MotionTape:
             self._count += 1
             self.due_s = self._count / self.rate_hz
 
-    def travel(self, scene: TapedScene, goal: Pose, duration_s: float) -> None:
-        """Sample a kinematic drive of ``scene``'s rover from where it stands to the true
-        ground pose ``goal`` (x, y m, yaw rad) over ``duration_s`` s from now, before the
-        scene moves it (:meth:`~.scene.DeploymentScene.travel`): the base along the straight
-        line, turning the short way at an even rate, the rack's geophones in their slots,
-        the stowed arm's joints as they are, nothing else moving. A drive is slow and
-        uniform (minutes for tens of metres), so it is sampled every :data:`TRAVEL_SAMPLE_M`
-        of the way (at most at the tape's rate), not 30 times a second."""
-        start_s = scene.time_s
-        x0, y0, yaw0 = scene.base_pose
-        x1, y1, yaw1 = goal
-        turn = (yaw1 - yaw0 + np.pi) % (2 * np.pi) - np.pi
-        length = float(np.hypot(x1 - x0, y1 - y0))
-        samples = min(math.ceil(length / TRAVEL_SAMPLE_M), math.floor(duration_s * self.rate_hz))
+    def travel(self, scene: TapedScene, drive: Drive) -> None:
+        """Sample a kinematic drive of ``scene``'s rover (:class:`~.drive.Drive`, from now),
+        before the scene moves it (:meth:`~.scene.DeploymentScene.travel`): the base along
+        the way, the rack's geophones in their slots, the stowed arm's joints as they are,
+        nothing else moving. A drive is slow and uniform (minutes for tens of metres), so it
+        is sampled every :data:`TRAVEL_SAMPLE_M` of the wheels' roll (at most at the tape's
+        rate), not 30 times a second."""
+        start_s, duration_s = scene.time_s, drive.duration_s
+        samples = min(
+            math.ceil(drive.wheel_m[-1] / TRAVEL_SAMPLE_M), math.floor(duration_s * self.rate_hz)
+        )
         joints = scene.arm.joint_state()[0]
         for k in range(samples):
-            f = k / samples
-            time_s, x, y, yaw = (
-                start_s + f * duration_s,
-                x0 + f * (x1 - x0),
-                y0 + f * (y1 - y0),
-                yaw0 + f * turn,
-            )
+            offset_s = k / samples * duration_s
+            time_s = start_s + offset_s
+            x, y, yaw = drive.pose_at(offset_s)
             self._joints.add(time_s, joints, always=True)
             self._base.add(time_s, np.array([x, y, scene.height_at(x, y), yaw]))
             for name, slot in scene.rack.items():

@@ -24,6 +24,7 @@ from ..control.geometry import yaw_quaternion
 from ..soil.plant_truth import PlantTruth
 from .arm import Arm
 from .camera import ground_patch
+from .drive import Drive
 from .geophone import Geophone
 from .imu import Imu
 from .motion import MotionTape
@@ -148,19 +149,19 @@ class DeploymentScene:
         for name, slot in self.rack.items():
             self.geophones[name].place_frozen(*self.slot_pose(slot))
 
-    def travel(self, x: float, y: float, yaw: float, duration_s: float) -> None:
-        """Drive the rover to a true ground pose over ``duration_s`` s of simulated time.
+    def travel(self, drive: Drive) -> None:
+        """Drive the rover along ``drive`` (:class:`~.drive.Drive`, from where it stands),
+        taking the drive's time in simulated time.
 
         The drive is kinematic: nothing is stepped on the way (the arm is stowed, the rack's
         geophones ride in their slots, planted ones are frozen or stand still); the clock
         advances and an attached motion tape samples the way (:meth:`MotionTape.travel`).
         """
-        if duration_s < 0:
-            raise ValueError(f"a drive cannot take negative time, got {duration_s} s")
         if self.tape is not None:
-            self.tape.travel(self, (x, y, yaw), duration_s)
-        self.time_s += duration_s
-        self.set_base_pose(x, y, yaw)
+            self.tape.travel(self, drive)
+        self.time_s += drive.duration_s
+        x, y, yaw = drive.poses[-1]
+        self.set_base_pose(x, y, (yaw + math.pi) % (2 * math.pi) - math.pi)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, torque: Vector) -> None:
