@@ -20,6 +20,8 @@ from .execution.events import Event, RunDone, StationDone, StepFinished, StepSta
 
 #: The phases that end the display: the work is done, or it stopped short.
 FINAL_PHASES = ("done", "stopped")
+#: The bar shrinks to this many characters, on a narrow terminal, before the note is cut.
+MIN_BAR = 10
 
 
 def duration_text(seconds: float) -> str:
@@ -33,7 +35,9 @@ def duration_text(seconds: float) -> str:
 
 
 class ProgressBar:
-    """Show ``label phase [#####-----]  42%  12 s, 16 s left  note`` on stderr."""
+    """Show ``label phase [#####-----]  42%  12 s, 16 s left  note`` on stderr; on a
+    terminal the bar (``width`` characters at most) shrinks and the note is cut so that
+    the time left fits the terminal's width."""
 
     def __init__(
         self,
@@ -64,8 +68,6 @@ class ProgressBar:
         if self._last == key:
             return
         self._last = key
-        filled = self.width * percent // 100
-        bar = "#" * filled + "-" * (self.width - filled)
         elapsed = time.monotonic() - self.started
         if phase in FINAL_PHASES:
             left = phase
@@ -73,10 +75,19 @@ class ProgressBar:
             left = f"{duration_text(elapsed * (1 - fraction) / fraction)} left"
         else:
             left = "time left unknown"
-        text = f"{self.label} {phase:<8} [{bar}] {percent:3d}%  {duration_text(elapsed)}, {left}"
-        if self._tty:  # cut to the terminal's width: a wrapped line cannot be rewritten
-            text += f"  {note}" if note else ""
-            text = text[: shutil.get_terminal_size().columns - 1]
+        head = f"{self.label} {phase:<8} ["
+        tail = f"] {percent:3d}%  {duration_text(elapsed)}, {left}"
+        note = f"  {note}" if note and self._tty else ""
+        width = self.width
+        if self._tty:  # a wrapped line cannot be rewritten: the bar shrinks (to MIN_BAR for
+            # the note, further for the time left) and the note is cut to the width
+            columns = shutil.get_terminal_size().columns - 1
+            room = max(0, columns - len(head) - len(tail))
+            width = min(width, max(min(MIN_BAR, room), room - len(note)))
+        filled = width * percent // 100
+        text = head + "#" * filled + "-" * (width - filled) + tail
+        if self._tty:
+            text = (text + note)[:columns]
             self.stream.write("\r" + text.ljust(self._drawn))
             self._drawn = len(text)
             if phase in FINAL_PHASES:

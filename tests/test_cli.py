@@ -245,6 +245,15 @@ def test_the_progress_line_estimates_the_time_left(monkeypatch):
     assert "10 s, 30 s left  step 3: insert" in first
     assert "20 s, 20 s left" in second and len(second) >= len(first)  # the old line covered
     assert progress.duration_text(185) == "3 min 05 s"
+    monkeypatch.setenv("COLUMNS", "80")  # the bar shrinks, the note goes before the time left
+    standard = _Terminal()
+    bar = ProgressBar("deploy apollo14-ase", standard)
+    bar("station 2/3", 0.42, "step 12: insert(rover, g2, site_G2) with a long note")
+    line = standard.getvalue().removeprefix("\r")
+    assert len(line) == 79 and "[####------]  42%  10 s, 14 s left  step 12" in line
+    bar("station 2/3", 0.43, "")  # no note: the bar takes the room, up to its 30 characters
+    last = standard.getvalue().split("\r")[-1].rstrip()
+    assert len(last) == 79 and last.endswith("]  43%  20 s, 27 s left")
     monkeypatch.setenv("COLUMNS", "40")  # a narrow terminal: the line is cut, never wrapped
     narrow = _Terminal()
     ProgressBar("deploy", narrow)("trials", 0.5, "step 3: insert(rover, g1, site_G1)")
