@@ -23,7 +23,6 @@ from pathlib import Path
 
 import yaml
 
-from action_templates.bodies import ROVER_SPEED_M_S
 from action_templates.execution.network import deploy_network
 from action_templates.network.layout import load_layout
 from action_templates.paths import WORLDS_DIR
@@ -73,13 +72,9 @@ def run(path: Path, record: bool, folder: Path):
     if recorder is not None:
         recorder.close()
     wall, cpu = time.perf_counter() - began, time.process_time() - began_cpu
-    # Drives take simulated time without steps (their length over the rover's speed):
-    # left out of the stepped time the real-time factor is taken over.
-    driving = sum(
-        step.measurements.get("distance_m", 0.0) / ROVER_SPEED_M_S
-        for step in result.steps
-        if step.template == "drive_to"
-    )
+    # Drives take simulated time without steps: left out of the stepped time the real-time
+    # factor is taken over.
+    driving = sum(step.measurements.get("drive_s", 0.0) for step in result.steps)
     simulated = sum(step.sim_time_s for step in result.steps) - driving
     return cpu, wall, simulated, result.ok
 

@@ -104,8 +104,8 @@ def test_the_rover_drives_between_sites_in_simulated_time(recorded):
     base = translations["/world/rover/pose"]
     turns = read_columns(path, "Transform3D:quaternion")["/world/rover/pose"]
     for result in (r for r in run.steps if r.template == "drive_to"):
-        distance = result.measurements["distance_m"]
-        assert result.sim_time_s >= distance / ROVER_SPEED_M_S
+        distance, took = result.measurements["distance_m"], result.measurements["drive_s"]
+        assert took >= distance / ROVER_SPEED_M_S and result.sim_time_s > took
         on_leg = base["step"] == result.index + 1
         xy = np.asarray(base["values"])[on_leg][:, :2]
         # yaw from the quaternion about z: (0, 0, sin ψ/2, cos ψ/2)

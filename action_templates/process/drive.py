@@ -33,7 +33,7 @@ class DriveTo:
             if not 0.3 <= self.reach_m <= 0.75:
                 raise ValueError(f"reach_m must lie in [0.3, 0.75] m, got {self.reach_m}")
 
-    MEASURES = ("base_error_m", "distance_m", "base_x_m", "base_y_m", "base_yaw_rad")
+    MEASURES = ("base_error_m", "distance_m", "drive_s", "base_x_m", "base_y_m", "base_yaw_rad")
 
     def __init__(self, parameters: Parameters) -> None:
         self.parameters = parameters
@@ -66,12 +66,13 @@ class DriveTo:
         robot = situation.robot
         x, y, yaw = option.poses["base"]
         bx, by, _ = robot.base_pose
-        driven = robot.drive(yaw, situation.sites.way((bx, by), (x, y)))
+        driven, took = robot.drive(yaw, situation.sites.way((bx, by), (x, y)))
         bx, by, byaw = robot.base_pose
         return Outcome(
             {
                 "base_error_m": math.hypot(bx - x, by - y),
                 "distance_m": driven,
+                "drive_s": took,
                 "base_x_m": bx,
                 "base_y_m": by,
                 "base_yaw_rad": byaw,

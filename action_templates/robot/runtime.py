@@ -309,10 +309,11 @@ class Robot:
 
         return self.follow(controller, target, move.duration_s + settle_s, on_step, stop_when)
 
-    def drive(self, yaw: float, way: Sequence[tuple[float, float]]) -> float:
+    def drive(self, yaw: float, way: Sequence[tuple[float, float]]) -> tuple[float, float]:
         """Fold the arm and drive the base along believed waypoints ``way`` (m; the first is
         where the rover believes it stands, the last its goal), ending at heading ``yaw``
-        (rad); return the distance driven, m.
+        (rad); return the distance driven (m) and the drive's time (s; the arm's folding
+        and settling left out).
 
         The odometry gains a seeded error of ``odometry_drift`` × distance (1 σ per
         horizontal axis), growing along the way: the base really stops that far from where
@@ -331,18 +332,16 @@ class Robot:
         ) ** 2 * np.eye(2)
         share = along / driven if driven > 0 else np.ones_like(along)
         true = points + before + share[:, None] * (self.odometry_error[:2] - before)
-        x, y, _ = self.scene.base_pose
-        self.scene.travel(
-            Drive.along(
-                (x, y, self.scene.base_pose[2]),
-                [tuple(p) for p in true[1:]],
-                yaw,
-                ROVER_SPEED_M_S,
-                ROVER_TURN_RADIUS_M,
-            )
+        drive = Drive.along(
+            self.scene.base_pose,
+            [tuple(p) for p in true[1:]],
+            yaw,
+            ROVER_SPEED_M_S,
+            ROVER_TURN_RADIUS_M,
         )
+        self.scene.travel(drive)
         self.idle(0.1)
-        return driven
+        return driven, drive.duration_s
 
     @property
     def position_sigma_m(self) -> float:
