@@ -214,6 +214,30 @@ def test_templates_faults_are_clear(tmp_path, capsys):
     assert capsys.readouterr().out.count("\n") == 1
 
 
+def test_templates_validate_loads_the_templates_once(tmp_path, capsys, monkeypatch):
+    from action_templates.templates import registry
+
+    loads = []
+    real = registry.load_registry
+    monkeypatch.setattr(registry, "load_registry", lambda *a: loads.append(a) or real(*a))
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["templates", "validate", str(EXAMPLE_TEMPLATES), "-q"]) == 0
+    assert len(loads) == 1
+    assert main(["templates", "validate", str(EXAMPLE_TEMPLATES), str(empty)]) == 2
+    assert capsys.readouterr().err.endswith(
+        f"{empty}: templates: holds no Action Template (YAML of kind action_template)\n"
+    )
+    assert len(loads) == 2
+
+
+def test_deploy_one_with_no_seeds_is_a_bad_argument(tmp_path, capsys):
+    out = tmp_path / "o"
+    assert main(["deploy-one", "--soil", "clay_particles", "--seeds", "0", "--out", str(out)]) == 2
+    assert capsys.readouterr().err == "--seeds: seeds: must be at least 1, got 0\n"
+    assert not out.exists()
+
+
 def test_templates_list_columns_fit_their_content(capsys):
     assert main(["templates", "list", "--templates", str(EXAMPLE_TEMPLATES)]) == 0
     lines = capsys.readouterr().out.splitlines()

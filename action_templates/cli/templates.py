@@ -7,7 +7,7 @@ import statistics
 from contextlib import ExitStack
 from pathlib import Path
 
-from ..errors import InputError, PlanningError
+from ..errors import InputError
 from ..execution.events import Event, PlanReady, StepFinished
 from ..execution.interrupts import Interrupted, interruptible
 from ..execution.single import SingleResult, deploy_one
@@ -164,11 +164,6 @@ def run_validate(args: argparse.Namespace) -> int:
     """Validate files and folders; the first mistake is reported as ``file:line: field:
     message``, a folder without an Action Template as well (exit 2)."""
     names = validate_files(args.paths, args.templates, args.models)
-    for folder in (path for path in args.paths if path.is_dir()):
-        if not validate_files([folder], args.templates, args.models):
-            raise InputError(
-                folder, None, "templates", "holds no Action Template (YAML of kind action_template)"
-            )
     for name in names:
         say(f"ok: {name}")
     if quiet():
@@ -194,9 +189,9 @@ def _print_step(event: Event) -> None:
 
 def run_deploy_one(args: argparse.Namespace) -> int:
     """Deploy one geophone (per seed) and summarise every step."""
-    soil = resolve_soil(args.soil)
     if args.seeds < 1:
-        raise PlanningError("--seeds must be at least 1")
+        raise InputError("--seeds", None, "seeds", f"must be at least 1, got {args.seeds}")
+    soil = resolve_soil(args.soil)
     results: list[SingleResult] = []
     registry = load_registry(args.templates, args.models)
     with ExitStack() as folder:

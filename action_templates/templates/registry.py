@@ -479,7 +479,7 @@ def validate_files(
     """Validate template files (or folders of them) against the registry; return their names.
 
     Their process models may also come from ``model_folders``. Raise :class:`InputError` at
-    the first mistake.
+    the first mistake, or naming a folder that holds no Action Template.
     """
     folders = [Path(p).resolve() for p in paths if Path(p).is_dir()]
     registry = load_registry([*extra_folders, *folders], model_folders)
@@ -508,4 +508,9 @@ def validate_files(
         else:
             _vocabulary([doc])
             names.append(str(path))
+    for given, folder in zip((Path(p) for p in paths if Path(p).is_dir()), folders, strict=True):
+        if not any(t.path.is_relative_to(folder) for t in registry.templates.values()):
+            raise InputError(
+                given, None, "templates", "holds no Action Template (YAML of kind action_template)"
+            )
     return names
