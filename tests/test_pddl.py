@@ -155,7 +155,7 @@ def test_names_the_export_would_use_twice_are_refused(registry):
 def test_the_written_pddl_round_trips_through_the_default_reader_and_fast_downward(
     tmp_path, capsys
 ):
-    """`plan --pddl DIR`'s files, read by unified-planning's PDDLReader with its default
+    """`plan --out DIR`'s files, read by unified-planning's PDDLReader with its default
     settings, solved by Fast Downward; the plan reaches the goal by unified-planning's
     validator and deploys a geophone at every receiver of the layout."""
     io = pytest.importorskip("unified_planning.io")

@@ -213,20 +213,15 @@ def _print_plan(plan: NetworkPlan, document: dict[str, Any], used: list[str]) ->
     route = document["route"]
     say(f"route: {' → '.join(route['stops'])} ({route['length_m']:.1f} m)")
     say(f"plan: {plural(len(plan.steps), 'step')}")
-    for i, step in enumerate(plan.steps, 1):
-        say(f"  {i:3d}. {step.name}{_pose_text(step)}")
+    for step, listed in zip(plan.steps, document["steps"], strict=True):
+        base, where = listed["base_pose"], ""
+        if base is not None:  # the pose as plan_document converted it
+            where = f"  base ({base['x_m']:.2f}, {base['y_m']:.2f}) m, {base['heading_deg']:.0f}°"
+        say(f"  {listed['number']:3d}. {step.name}{where}")
         for name, pose in step.option.poses.items():
             detail(f"         {name}: " + ", ".join(f"{float(v):.3f}" for v in pose))
     for line in used:
         say(line)
-
-
-def _pose_text(step) -> str:
-    """Return a planned step's base pose, if it has one, for the listing."""
-    base = step.option.poses.get("base")
-    if base is None:
-        return ""
-    return f"  base ({base[0]:.2f}, {base[1]:.2f}) m, {math.degrees(base[2]):.0f}°"
 
 
 def _user_templates(registry: Registry, plan: NetworkPlan) -> tuple[list[str], list[str]]:
