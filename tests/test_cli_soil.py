@@ -212,3 +212,11 @@ def test_a_soil_given_twice_is_refused(tmp_path, capsys, command):
     assert main([*command.split(), *twice, "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err == "--soil: soil: clay_particles is given twice\n"
     assert not (tmp_path / "o").exists()
+
+
+def test_a_model_given_twice_is_refused(tmp_path, capsys):
+    twice = ["--model", "feme", "--model", "empirical", "--model", "feme"]
+    args = ["soil", "predict", "--soil", "clay_particles", *twice, "--out", str(tmp_path / "o")]
+    assert main(args) == 2
+    assert capsys.readouterr().err == "--model: model: feme is given twice\n"
+    assert not (tmp_path / "o").exists()

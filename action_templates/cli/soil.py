@@ -211,6 +211,9 @@ def run_predict(args: argparse.Namespace) -> int:
     if not 2 <= args.points <= MAX_POINTS:
         raise InputError("--points", None, "points", f"from 2 to {MAX_POINTS} depths")
     soils = resolve_soils(args.soil, shipped_soil_names())
+    twice = sorted({m for m in args.model or () if args.model.count(m) > 1})
+    if twice:  # the same curve twice, drawn over itself
+        raise InputError("--model", None, "model", f"{', '.join(twice)} is given twice")
     with ExitStack() as folder:
         if args.out:  # checked before any work
             folder.enter_context(output_folder(args))
