@@ -36,7 +36,18 @@ FAMILIES: dict[str, list[Path]] = {
     "soil": sorted(SOILS_DIR.glob("*.yaml")),
 }
 #: Fields whose value is a name or a path the code looks up.
-PATH_FIELDS = ("soil", "profile", "ensemble", "urdf", "templates", "model", "object", "from")
+PATH_FIELDS = (
+    "soil",
+    "profile",
+    "ensemble",
+    "urdf",
+    "templates",
+    "model",
+    "object",
+    "from",
+    "dem",
+    "rocks",
+)
 
 
 def _walk(data: Any, path: Path_ = ()) -> Iterator[tuple[Path_, Any]]:
