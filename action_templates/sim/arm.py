@@ -121,11 +121,6 @@ class Arm:
         """Return the world's gravity, m/s² (along −z)."""
         return float(self._mount[GRAVITY])
 
-    @property
-    def payload_mass_kg(self) -> float:
-        """Return the declared payload's mass, kg."""
-        return float(self._mount[PAYLOAD_MASS])
-
     def set_base_pose(self, position: Vector, orientation: Vector) -> None:
         """Put the arm's base at a world position (m) and quaternion (x, y, z, w)."""
         pybullet.resetBasePositionAndOrientation(

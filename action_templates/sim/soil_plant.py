@@ -125,11 +125,10 @@ LAYER_DEPTH, LAYER_STIFFNESS, LAYER_ULTIMATE = 0, 1, 2
     DEPTH,
     SPIKE_FORCE,
     HOUSING_FORCE,
-    LATERAL_FORCE,
     ROCK_FORCE,
     ROCK_LATERAL,
-) = (0, 1, 4, 7, 8, 9, 10, 11, 12)
-REPORT = 13
+) = (0, 1, 4, 7, 8, 9, 10, 11)
+REPORT = 12
 
 
 class PlantState:
@@ -154,16 +153,6 @@ class PlantState:
         self.memory[HOLE] = depth_m
 
     @property
-    def entry_point(self) -> Vector | None:
-        """Return where the spike entered the surface (m), or None before it did."""
-        return self.memory[ENTRY_POINT : ENTRY_POINT + 3] if self.memory[ENTERED] else None
-
-    @property
-    def entry_axis(self) -> Vector | None:
-        """Return the spike's axis as it entered, or None before it did."""
-        return self.memory[ENTRY_AXIS : ENTRY_AXIS + 3] if self.memory[ENTERED] else None
-
-    @property
     def depth_m(self) -> float:
         """Return the tip's depth below the surface at the last step, m."""
         return float(self.report[DEPTH])
@@ -177,11 +166,6 @@ class PlantState:
     def housing_force_n(self) -> float:
         """Return the surface's upward force on the housing, N."""
         return float(self.report[HOUSING_FORCE])
-
-    @property
-    def lateral_force_n(self) -> float:
-        """Return the size of the soil's horizontal force on the spike, N."""
-        return float(self.report[LATERAL_FORCE])
 
     @property
     def rock_force_n(self) -> float:
@@ -470,7 +454,6 @@ def soil_reaction(
                 (px, py, 0.0),
             )
             mx, my, mz = mx + moment[0], my + moment[1], mz + moment[2]
-    report[LATERAL_FORCE] = math.hypot(lx, ly)
     # Damping of the lateral and rocking modes, on their free stiffnesses.
     subgrade, ratio = c[SUBGRADE], c[DAMPING_RATIO]
     k_lat = subgrade * embedded**2 / 2.0
