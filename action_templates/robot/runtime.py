@@ -211,10 +211,9 @@ class Robot:
     def robot_state(self) -> RobotState:
         """Return the controller's view of the arm at the tool point, in the believed world,
         with the wrist sensor's tared vertical force."""
-        held, arm = self.held, self.scene.arm
-        if held is None:
-            return arm.robot_state(FACE, self.odometry_error, 0.0)
-        return arm.robot_state(held.tip_in_flange(), self.odometry_error, self.sensed_force_z())
+        return self.scene.arm.robot_state(
+            self.tool_point(), self.odometry_error, self.sensed_force_z()
+        )
 
     def follow(
         self,

@@ -69,9 +69,7 @@ class Arm:
             )
         info = pybullet.getDynamicsInfo(self.body, self.flange_link, physicsClientId=client)
         self._inertial_position = np.array(info[3])
-        self._inertial_rotation = np.array(
-            pybullet.getMatrixFromQuaternion(info[4], physicsClientId=client)
-        ).reshape(3, 3)
+        self._inertial_rotation = _matrix(info[4])
         self.model = self._serial_chain()
         self._chain = self.model.packed()
         #: The base's pose, the payload and gravity as the chain reads them.
@@ -204,8 +202,7 @@ class Arm:
     def point_pose(self, point_link: Vector) -> tuple[Vector, Vector]:
         """Return the world position of a point in link 7's frame and link 7's orientation."""
         position, orientation = self.flange_pose()
-        rotation = np.array(pybullet.getMatrixFromQuaternion(orientation)).reshape(3, 3)
-        return position + rotation @ np.asarray(point_link), orientation
+        return position + _matrix(orientation) @ np.asarray(point_link), orientation
 
     def jacobian(self, q: Vector, point_link: Vector) -> Vector:
         """Return the 6 × n Jacobian (linear over angular rows) of a point in link 7's frame."""

@@ -75,6 +75,12 @@ class Drive:
         return self.times_s[-1]
 
     @property
+    def end(self) -> Pose:
+        """Return where the drive ends, its heading in [−π, π)."""
+        x, y, yaw = self.poses[-1]
+        return x, y, _wrap(yaw)
+
+    @property
     def rolled_m(self) -> float:
         """Return the distance driven, m (the turns on the spot left out)."""
         return sum(

@@ -14,7 +14,7 @@ the samples over and empties the tape. Time in s, lengths in m, angles in rad, q
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -136,13 +136,8 @@ class MotionTape:
     def sample(self, scene: TapedScene) -> None:
         """Read the scene now and set when the next sample is due (every k / rate_hz s)."""
         time_s = scene.time_s
-        self._joints.add(time_s, scene.arm.joint_state()[0], always=True)
-        x, y, yaw = scene.base_pose
-        self._base.add(time_s, np.array([x, y, scene.height_at(x, y), yaw]))
-        for name, geophone in scene.geophones.items():
-            position, orientation = geophone.pose()
-            track = self._geophones.setdefault(name, _Track())
-            track.add(time_s, np.concatenate([position, orientation]))
+        housings = ((name, *geophone.pose()) for name, geophone in scene.geophones.items())
+        self._add(scene, time_s, scene.arm.joint_state()[0], scene.base_pose, housings)
         while self.due_s <= time_s:
             self._count += 1
             self.due_s = self._count / self.rate_hz
@@ -162,16 +157,28 @@ class MotionTape:
         for k in range(samples):
             offset_s = k / samples * duration_s
             time_s = start_s + offset_s
-            x, y, yaw = drive.pose_at(offset_s)
-            self._joints.add(time_s, joints, always=True)
-            self._base.add(time_s, np.array([x, y, scene.height_at(x, y), yaw]))
-            for name, slot in scene.rack.items():
-                position, orientation = scene.slot_pose(slot, (x, y, yaw))
-                track = self._geophones.setdefault(name, _Track())
-                track.add(time_s, np.concatenate([position, orientation]))
+            pose = drive.pose_at(offset_s)
+            riding = ((name, *scene.slot_pose(slot, pose)) for name, slot in scene.rack.items())
+            self._add(scene, time_s, joints, pose, riding)
         # The next sample is due at the tape's first tick after the drive.
         self._count = math.floor((start_s + duration_s) * self.rate_hz) + 1
         self.due_s = self._count / self.rate_hz
+
+    def _add(
+        self,
+        scene: TapedScene,
+        time_s: float,
+        joints: NDArray[np.float64],
+        base_pose: Pose,
+        housings: Iterable[tuple[str, NDArray[np.float64], NDArray[np.float64]]],
+    ) -> None:
+        """Keep one sample: the joints, the base on the ground, the housings that moved."""
+        self._joints.add(time_s, joints, always=True)
+        x, y, yaw = base_pose
+        self._base.add(time_s, np.array([x, y, scene.height_at(x, y), yaw]))
+        for name, position, orientation in housings:
+            track = self._geophones.setdefault(name, _Track())
+            track.add(time_s, np.concatenate([position, orientation]))
 
     def drain(self) -> dict[str, Any] | None:
         """Return the samples since the last drain and forget them (None if there are none):

@@ -160,8 +160,7 @@ class DeploymentScene:
         if self.tape is not None:
             self.tape.travel(self, drive)
         self.time_s += drive.duration_s
-        x, y, yaw = drive.poses[-1]
-        self.set_base_pose(x, y, (yaw + math.pi) % (2 * math.pi) - math.pi)
+        self.set_base_pose(*drive.end)
 
     # -- stepping --------------------------------------------------------------------------
     def step(self, torque: Vector) -> None:
