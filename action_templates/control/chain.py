@@ -36,6 +36,11 @@ from numpy.typing import NDArray
 
 from .geometry import matrix_to_quat
 from .state import state_layout
+from .vec3 import add as _add
+from .vec3 import cross as _cross
+from .vec3 import dot as _dot
+from .vec3 import scale as _scale
+from .vec3 import sub as _sub
 
 Vector = NDArray[np.float64]
 
@@ -87,32 +92,6 @@ class SerialChain:
 
 #: The columns of :meth:`SerialChain.packed`.
 ROTATION, POSITION, AXIS, MASS, COM, INERTIA = 0, 9, 12, 15, 16, 19
-
-
-# 3-vectors as tuples of floats inside the kernel: no arrays allocated per joint.
-@numba.njit(cache=True, error_model="numpy")
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _scale(k, a):
-    return (k * a[0], k * a[1], k * a[2])
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -59,6 +59,7 @@ import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
+from ..control.vec3 import cross as _cross
 from ..soil.plant_truth import PlantTruth
 from ..soil.rocks import spike_point_distance
 from .geophone import Geophone
@@ -284,11 +285,6 @@ def plane_height(constants, x, y):
     """Return the site's surface plane's height at (x, y), m, from the plant's constants."""
     c = constants
     return c[SURFACE_Z] + c[GRADIENT_X] * (x - c[ORIGIN_X]) + c[GRADIENT_Y] * (y - c[ORIGIN_Y])
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @numba.njit(cache=True, error_model="numpy")
