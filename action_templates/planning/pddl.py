@@ -40,7 +40,7 @@ from ..errors import InputError, PlanningError
 from ..model.actions import TemplateHeader
 from ..model.logic import Fact, Literal, Vocabulary
 from .planner import ROVER, NetworkPlan, place_object, site_object
-from .route import TraversabilityGraph
+from .route import tree_path
 
 #: The predicate that says where the rover's base stands: at_base(rover, location).
 AT_BASE = "at_base"
@@ -186,9 +186,8 @@ def _rack_load(plan: NetworkPlan) -> int:
 
 def drive_lengths(plan: NetworkPlan) -> dict[tuple[str, str], float]:
     """Return the length, m, of the drivable path between every ordered pair of places, as
-    the tour measures its legs (one search per place on the traversability graph of the
-    plan's terrain)."""
-    graph = TraversabilityGraph(plan.terrain)
+    the tour measures its legs (one search per place on the plan's traversability graph)."""
+    graph = plan.graph
     places = list(plan.sites.places.items())
     nodes = [graph.node(xy) for _, xy in places]
     lengths = {}
@@ -197,10 +196,8 @@ def drive_lengths(plan: NetworkPlan) -> dict[tuple[str, str], float]:
         for end, target in zip(places, nodes, strict=True):
             if end[0] == start[0] or not math.isfinite(costs[target]):
                 continue
-            cells = [target]
-            while predecessors[cells[-1]] >= 0:
-                cells.append(int(predecessors[cells[-1]]))
-            lengths[start[0], end[0]] = graph.leg(start, end, cells[::-1]).length_m
+            cells = tree_path(predecessors, target)
+            lengths[start[0], end[0]] = graph.leg(start, end, cells).length_m
     return lengths
 
 

@@ -82,6 +82,8 @@ class NetworkPlan:
 
     layout: Layout
     terrain: Terrain
+    #: The terrain's traversability graph the legs were searched on (reused for drive lengths).
+    graph: TraversabilityGraph
     receivers: tuple[PlacedReceiver, ...]
     legs: tuple[Leg, ...]
     objects: dict[str, str]
@@ -451,6 +453,7 @@ def plan_network(layout: Layout, registry: Registry, robot=None) -> NetworkPlan:
     return NetworkPlan(
         layout,
         terrain,
+        graph,
         receivers,
         tuple(legs),
         objects,

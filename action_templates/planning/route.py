@@ -153,7 +153,7 @@ class TraversabilityGraph:
         for limit in (first, 4 * first, 16 * first, np.inf):
             costs, tree = self.search(source, limit)
             if np.isfinite(costs[target]):
-                return self.leg(("", start), ("", end), _tree_path(tree, target)).path
+                return self.leg(("", start), ("", end), tree_path(tree, target)).path
         return (start, end)
 
     def leg(self, start: tuple[str, XY], end: tuple[str, XY], nodes: Sequence[int]) -> Leg:
@@ -185,7 +185,7 @@ class TraversabilityGraph:
         carried = capacity
         for _ in range(len(sites)):
             if carried == 0:
-                back = _tree_path(lander_tree, here_node)[::-1]
+                back = tree_path(lander_tree, here_node)[::-1]
                 legs.append(self.leg(here, at_lander, back))
                 here, here_node, carried = at_lander, home, capacity
             if here is at_lander:
@@ -200,7 +200,7 @@ class TraversabilityGraph:
                 )
             k = int(remaining[int(np.argmin(reached))])
             left[k] = False
-            legs.append(self.leg(here, sites[k], _tree_path(tree, int(targets[k]))))
+            legs.append(self.leg(here, sites[k], tree_path(tree, int(targets[k]))))
             here, here_node = sites[k], int(targets[k])
             carried -= 1
         return legs
@@ -227,7 +227,7 @@ class TraversabilityGraph:
             limit = min(ceiling, 4.0 * limit)
 
 
-def _tree_path(predecessors: NDArray | list[int], node: int) -> list[int]:
+def tree_path(predecessors: NDArray | list[int], node: int) -> list[int]:
     """Return the nodes from a search's source to ``node`` along its predecessors."""
     path = [node]
     append = path.append
