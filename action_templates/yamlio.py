@@ -75,10 +75,15 @@ def brief(value: Any, width: int = 60) -> str:
     if isinstance(value, dict | list | tuple) and len(repr(value)) > width:
         return f"a {type(value).__name__} of {len(value)} items"
     text = repr(value)
+    return brief_text(text, width, len(value) if isinstance(value, str) else len(text))
+
+
+def brief_text(text: str, width: int = 60, length: int | None = None) -> str:
+    """Return ``text`` as it is (no quotes) if it has at most ``width`` characters, else its
+    first ``width`` characters and how long it was (``length``, by default its own)."""
     if len(text) <= width:
         return text
-    size = f"{len(value)} characters" if isinstance(value, str) else f"{len(text)} characters"
-    return f"{text[:width]}… ({size})"
+    return f"{text[:width]}… ({len(text) if length is None else length} characters)"
 
 
 def _short_tag(tag: str) -> str:
@@ -354,7 +359,7 @@ def _describe(error: jsonschema.ValidationError, doc: Document) -> InputError:
     shown = repr(instance)
     if message.startswith(shown):
         message = brief(instance) + message[len(shown) :]
-    return doc.error(path, brief(message, 200)[1:-1] if len(message) > 200 else message)
+    return doc.error(path, brief_text(message, 200))
 
 
 def _is_integer(checker: jsonschema.TypeChecker, instance: Any) -> bool:

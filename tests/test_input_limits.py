@@ -26,7 +26,7 @@ from action_templates.paths import SOILS_DIR, WORLDS_DIR
 from action_templates.soil.dem import read_dem_trace
 from action_templates.soil.parameters import load_soil
 from action_templates.templates.registry import TEMPLATES_DIR, load_registry, validate_files
-from action_templates.yamlio import load_document, parse_document
+from action_templates.yamlio import brief, brief_text, load_document, parse_document
 
 
 def _apollo() -> dict:
@@ -465,3 +465,9 @@ def test_the_cli_refuses_a_fifo_and_a_device_in_one_line(tmp_path, capsys, comma
         assert time.perf_counter() - began < 2.0
         err = capsys.readouterr().err
         assert err.startswith(f"{path}: ") and err.count("\n") == 1, err
+
+
+def test_brief_text_keeps_short_text_and_cuts_long_text_whole():
+    assert brief_text("a → b → a", 120) == "a → b → a"  # no quotes added
+    assert brief_text("x" * 300, 200) == "x" * 200 + "… (300 characters)"
+    assert brief("x" * 300, 20) == "'" + "x" * 19 + "… (300 characters)"

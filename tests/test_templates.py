@@ -281,3 +281,15 @@ def test_a_replacement_may_replace_a_replacement_in_either_file_order(tmp_path: 
     registry = load_registry([tmp_path])
     assert registry.replaced == {"careful_insert": "insert", "gentle_insert": "careful_insert"}
     assert [t.name for t in registry.user_templates()] == ["gentle_insert"]
+
+
+def test_a_long_postcondition_is_quoted_briefly_with_its_length(tmp_path: Path):
+    text = GOOD.replace('["depth_error_mm <= depth_tolerance_mm"]', '["' + "x" * 300 + '"]')
+    path = tmp_path / "long.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError) as info:
+        validate_files([path])
+    message = info.value.message
+    assert message.startswith("expected 'measurement <= value'")
+    assert message.endswith("… (357 characters)")  # the whole closing parenthesis kept
+    assert len(message) < 250

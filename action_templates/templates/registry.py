@@ -36,7 +36,15 @@ from ..model.logic import (
     parse_literal,
 )
 from ..paths import TEMPLATES_DIR
-from ..yamlio import Document, brief, check_path_text, field_name, load_document, validate
+from ..yamlio import (
+    Document,
+    brief,
+    brief_text,
+    check_path_text,
+    field_name,
+    load_document,
+    validate,
+)
 from .deployment import DeploymentProblem, deployment_problem
 from .models import ModelError, check_folders, load_model
 from .postconditions import Postcondition, parse_postcondition
@@ -187,7 +195,7 @@ def _cycle(parents: Mapping[str, str | None], name: str) -> str:
     while (parent := parents.get(chain[-1])) is not None:
         if parent in chain:
             loop = [*chain[chain.index(parent) :], parent]
-            return brief(" → ".join(loop), 120)[1:-1]
+            return brief_text(" → ".join(loop), 120)
         chain.append(parent)
     return ""
 
@@ -253,7 +261,7 @@ def _model_parameters(doc: Document, model: type, given: Mapping[str, Any]) -> A
     try:
         return model.Parameters(**given)
     except (TypeError, ValueError) as exc:
-        raise doc.error(("process_model", "parameters"), brief(str(exc), 200)[1:-1]) from None
+        raise doc.error(("process_model", "parameters"), brief_text(str(exc), 200)) from None
 
 
 def _simulated_seconds(name: str, value: Any) -> float | None:
@@ -346,7 +354,7 @@ def _template(
         try:
             check = parse_postcondition(text, names)
         except ValueError as exc:
-            raise doc.error(("postconditions", i), brief(str(exc), 200)[1:-1]) from None
+            raise doc.error(("postconditions", i), brief_text(str(exc), 200)) from None
         if check.measurement not in model.MEASURES:
             raise doc.error(
                 ("postconditions", i),
