@@ -134,9 +134,14 @@ def orientation_error(current: Vector, desired: Vector) -> Vector:
     return error
 
 
-def yaw_quaternion(yaw: float) -> Vector:
-    """Return the quaternion (x, y, z, w) of a rotation about z by ``yaw`` rad."""
-    return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+def yaw_quaternion(yaw: float | Vector) -> Vector:
+    """Return the quaternion (x, y, z, w) of a rotation about z by ``yaw`` rad; for an array
+    of N yaws, the N quaternions as rows."""
+    half = np.asarray(yaw, dtype=float) / 2
+    quaternion = np.zeros((*half.shape, 4))
+    quaternion[..., 2] = np.sin(half)
+    quaternion[..., 3] = np.cos(half)
+    return quaternion
 
 
 def rotation_between(a: Vector, b: Vector) -> Vector:

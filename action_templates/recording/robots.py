@@ -21,17 +21,11 @@ import numpy as np
 import rerun as rr
 import rerun.urdf as rru
 
+from ..control.geometry import yaw_quaternion
 from ..execution.events import Motion
 
 #: The frame of the 3-D view's origin (rerun's implicit frame of the entity ``/world``).
 WORLD_FRAME = "tf#/world"
-
-
-def yaw_quaternions(yaw: np.ndarray) -> np.ndarray:
-    """Return quaternions (x, y, z, w) of rotations by ``yaw`` (rad) about z."""
-    half = np.asarray(yaw, dtype=float) / 2
-    zeros = np.zeros_like(half)
-    return np.column_stack([zeros, zeros, np.sin(half), np.cos(half)])
 
 
 def log_urdf(
@@ -126,7 +120,7 @@ class RobotDrawing:
                 "world/rover/pose",
                 indexes=self._indexes(times, step),
                 columns=_pose_columns(
-                    base[:, :3], yaw_quaternions(base[:, 3]), WORLD_FRAME, self.rover_root
+                    base[:, :3], yaw_quaternion(base[:, 3]), WORLD_FRAME, self.rover_root
                 ),
             )
         for name, (times, poses) in event.geophones.items():
