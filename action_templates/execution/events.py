@@ -27,13 +27,16 @@ class PlanReady:
 @dataclass(frozen=True)
 class StepStarted:
     """Step ``index`` (``action``, of template ``template``) begins; ``arguments`` maps
-    the template's parameters to the objects the step works on."""
+    the template's parameters to the objects the step works on; ``station`` names the
+    network station it works for ("" outside a network, or for none). The step's
+    :class:`Samples`, :class:`Motion` and :class:`StepFinished` follow it."""
 
     time_s: float
     index: int
     action: str
     template: str
     arguments: Mapping[str, str] = field(default_factory=dict)
+    station: str = ""
 
 
 @dataclass(frozen=True)

@@ -71,13 +71,17 @@ class Executor:
         """Tell the observers that ``steps`` are about to run."""
         self.emit(PlanReady(self.robot.time_s, tuple(s.name for s in steps), plan))
 
-    def run_step(self, index: int, step: PlannedStep, state: State) -> tuple[StepResult, State]:
-        """Run one step from ``state``; return its result and the next state."""
+    def run_step(
+        self, index: int, step: PlannedStep, state: State, station: str = ""
+    ) -> tuple[StepResult, State]:
+        """Run one step from ``state`` (for a network's ``station``, if any); return its
+        result and the next state."""
         template = self.registry.template(step.template)
         action = step.action
-        self.emit(
-            StepStarted(self.robot.time_s, index, action.name, template.name, action.arguments)
+        started = StepStarted(
+            self.robot.time_s, index, action.name, template.name, action.arguments, station
         )
+        self.emit(started)
         started_sim, started_wall = self.robot.time_s, time.perf_counter()
 
         def finish(result: StepResult, next_state: State) -> tuple[StepResult, State]:

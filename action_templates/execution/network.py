@@ -263,7 +263,8 @@ def _run(
         if not step.action.applicable(state):
             continue  # an earlier failure left the rover elsewhere
         run.step = (index + 1, step.name)
-        result, state = executor.run_step(index, step, state)
+        working_for = "" if station is None else station.name
+        result, state = executor.run_step(index, step, state, working_for)
         index += 1
         run.steps.append(result)
         if station is None:

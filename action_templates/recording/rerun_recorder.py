@@ -54,7 +54,6 @@ from ..execution.events import (
     StepStarted,
 )
 from ..execution.outputs import replacing
-from ..planning.planner import site_object
 from .layout import blueprint
 from .readback import SERIES, STEP_TIMELINE, TIMELINE, read_series
 from .robots import RobotDrawing
@@ -89,8 +88,7 @@ class RerunRecorder:
         self.plan = None
         self.robots = RobotDrawing(self.stream, TIMELINE, STEP_TIMELINE)
         self.stations: list[str] = []  # in the order the blueprint shows them
-        self._station_of_step: dict[int, str] = {}
-        self._station_by_object: dict[str, str] = {}  # a network's geophones and sites
+        self._station = "run"  # the station the current step works for
         self._step = 0
 
     def __enter__(self) -> RerunRecorder:
@@ -106,7 +104,7 @@ class RerunRecorder:
         self.stream.set_time(TIMELINE, duration=event.time_s)
         if isinstance(event, StepStarted):
             self._step = event.index + 1
-            self._station_of_step[event.index] = self._station(event.arguments)
+            self._station = event.station or event.arguments.get("g", "run")
         self.stream.set_time(STEP_TIMELINE, sequence=self._step)
         if isinstance(event, PlanReady):
             self._plan_ready(event)
@@ -117,7 +115,7 @@ class RerunRecorder:
         elif isinstance(event, StepFinished):
             self._step_finished(event)
         elif isinstance(event, Samples):
-            self._log_series(self._station_of_step[event.index], event.series)
+            self._log_series(self._station, event.series)
         elif isinstance(event, CameraView):
             self._camera_view(event)
         elif isinstance(event, StationDone):
@@ -127,14 +125,6 @@ class RerunRecorder:
             text = f"done: ok = {event.ok}" + (f" ({event.error})" if event.error else "")
             self.stream.log("log", rr.TextLog(text, level="INFO" if event.ok else "WARN"))
             self._flush()
-
-    def _station(self, arguments) -> str:
-        """Return the station a step works for: a network's by the geophone or site it
-        names last, else the geophone it binds (``g``), else ``run``."""
-        for name in reversed(list(arguments.values())):
-            if name in self._station_by_object:
-                return self._station_by_object[name]
-        return arguments.get("g", "run")
 
     def _shown(self, station: str) -> str:
         """Give ``station`` a tab in the blueprint (once); return it."""
@@ -149,9 +139,6 @@ class RerunRecorder:
         if getattr(event.plan, "terrain", None) is not None:
             self.plan = event.plan
             self.stations = [placed.name for placed in event.plan.receivers]
-            for placed in event.plan.receivers:
-                self._station_by_object[event.plan.assignment[placed.name]] = placed.name
-                self._station_by_object[site_object(placed.name)] = placed.name
             self._log_world(event.plan)
 
     def _log_world(self, plan) -> None:
@@ -211,7 +198,7 @@ class RerunRecorder:
             "log", rr.TextLog(f"{result.action}: {result.message}{failed}", level=level)
         )
         m = result.measurements
-        station = self._station_of_step[event.index]
+        station = self._station
         if "tilt_deg" in m:
             self._shown(station)
             self.stream.log(f"tilt/{station}/imu_deg", rr.Scalars(m["tilt_deg"]))
