@@ -11,6 +11,7 @@ import numpy as np
 import pybullet
 import pytest
 
+from action_templates.control.geometry import camera_axes
 from action_templates.errors import InputError
 from action_templates.paths import PROJECT_ROOT
 from action_templates.process.base import SiteMap, Situation
@@ -205,3 +206,20 @@ def test_a_picture_never_takes_a_planted_link(tmp_path):
     through it."""
     (tmp_path / "G1_site.png").symlink_to(tmp_path / "elsewhere" / "victim.png")
     assert image_path(tmp_path, "G1", None) == tmp_path / "G1_site_2.png"
+
+
+@pytest.mark.parametrize(
+    ("target", "up"),
+    [((0.55, 0.0, 0.0), None), ((0.0, 0.4, -3.0), (1.0, 0.0, 0.0))],  # oblique; straight down
+)
+def test_camera_axes_are_right_handed_with_the_image_up(target, up):
+    eye = np.array([0.0, 0.4, 1.25])
+    right, image_up, forward = camera_axes(eye, np.array(target))
+    axes = np.array([right, image_up, forward])
+    assert axes @ axes.T == pytest.approx(np.eye(3))
+    assert np.cross(right, image_up) == pytest.approx(-forward)  # right, down, forward: RDF
+    assert forward == pytest.approx((np.array(target) - eye) / np.linalg.norm(target - eye))
+    if up is None:
+        assert image_up[2] > 0 and right[2] == pytest.approx(0.0)  # level horizon, sky up
+    else:
+        assert image_up == pytest.approx(up)  # looking down, the image's top is world +x

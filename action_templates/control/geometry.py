@@ -1,4 +1,5 @@
-"""Quaternion helpers (x, y, z, w order, as PyBullet uses) and the orientation error.
+"""Quaternion helpers (x, y, z, w order, as PyBullet uses), the orientation error and a
+pinhole camera's axes.
 
 The ones a control step calls are compiled with numba (cached on disk), callable from Python
 and from the compiled controllers alike.
@@ -142,6 +143,23 @@ def yaw_quaternion(yaw: float | Vector) -> Vector:
     quaternion[..., 2] = np.sin(half)
     quaternion[..., 3] = np.cos(half)
     return quaternion
+
+
+def up_hint(forward: Vector) -> Vector:
+    """Return the world axis a camera looking along unit ``forward`` takes its up from:
+    z, or x when it looks (nearly) straight up or down (the image's top then points along +x)."""
+    return np.array([1.0, 0.0, 0.0]) if abs(forward[2]) > 0.999 else np.array([0.0, 0.0, 1.0])
+
+
+def camera_axes(eye: Vector, target: Vector) -> tuple[Vector, Vector, Vector]:
+    """Return the axes, world unit vectors, of a pinhole camera at ``eye`` looking at
+    ``target`` (m): right, up (the image's top, in the plane of forward and
+    :func:`up_hint`) and forward."""
+    forward = np.asarray(target, dtype=float) - np.asarray(eye, dtype=float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, up_hint(forward))
+    right /= np.linalg.norm(right)
+    return right, np.cross(right, forward), forward
 
 
 def rotation_between(a: Vector, b: Vector) -> Vector:

@@ -85,15 +85,14 @@ class Motion:
 class CameraView:
     """The rover's mast camera saw ``image`` (uint8, height × width × RGB) on arriving at
     ``station``'s site: from ``eye`` towards ``target`` (true world, m: the camera rides
-    on the rover where it really stands), ``up`` the image's up direction, ``fov_deg`` its
-    vertical field of view."""
+    on the rover where it really stands; its axes are
+    :func:`~..control.geometry.camera_axes`'s), ``fov_deg`` its vertical field of view."""
 
     time_s: float
     station: str
     image: Any
     eye: tuple[float, float, float]
     target: tuple[float, float, float]
-    up: tuple[float, float, float]
     fov_deg: float
 
 

@@ -40,7 +40,6 @@ from ..process.base import Situation
 from ..process.generic import CameraImage
 from ..robot.localisation import Beacon
 from ..robot.runtime import Robot
-from ..sim.camera import up_vector
 from ..sim.scene import DeploymentScene
 from ..soil.parameters import Soil
 from ..soil.plant_truth import PlantTruth
@@ -337,7 +336,7 @@ def _mast_view(executor: Executor, plan: NetworkPlan, station: StationOutcome) -
     fov = camera.parameters.fov_deg
     image = robot.camera_image(eye, target, width, height, fov)
     eye, target = robot.to_truth(eye), robot.to_truth(target)
-    xyz = (tuple(float(v) for v in p) for p in (eye, target, up_vector(eye, target)))
+    xyz = (tuple(float(v) for v in p) for p in (eye, target))
     executor.emit(CameraView(robot.time_s, station.name, image, *xyz, fov))
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ..bodies import DECK_HEIGHT_M
+from ..control.geometry import camera_axes
 from ..robot.frames import FACE, NOMINAL_TIP, STOW_POSTURE
 from .base import Feasibility, Option, Outcome, Situation, unreachable
 from .release import tilt_reading
@@ -328,20 +329,15 @@ def project(
     """Return the pixel (column, row from the top left) where a pinhole camera at ``eye``
     looking at ``target`` sees ``point``; (-1, -1) for a point behind it.
 
-    The camera is the simulator's: vertical field of view ``fov_deg``, square pixels, up
-    along world z (along world x when it looks straight up or down).
+    The camera is the simulator's: vertical field of view ``fov_deg``, square pixels, its
+    axes :func:`~..control.geometry.camera_axes`.
     """
-    forward = np.asarray(target, dtype=float) - eye
-    forward /= np.linalg.norm(forward)
-    up = np.array([1.0, 0.0, 0.0]) if abs(forward[2]) > 0.999 else UP
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
-    true_up = np.cross(right, forward)
+    right, up, forward = camera_axes(eye, target)
     relative = np.asarray(point, dtype=float) - eye
     depth = float(relative @ forward)
     if depth <= 0:
         return -1.0, -1.0
     focal = (height_px / 2) / math.tan(math.radians(fov_deg) / 2)
     u = width_px / 2 + focal * float(relative @ right) / depth
-    v = height_px / 2 - focal * float(relative @ true_up) / depth
+    v = height_px / 2 - focal * float(relative @ up) / depth
     return u, v

@@ -41,6 +41,7 @@ import numpy as np
 import rerun as rr
 from rerun.chunk import RrdReader
 
+from ..control.geometry import camera_axes
 from ..errors import InputError
 from ..execution.events import (
     CameraView,
@@ -213,14 +214,11 @@ class RerunRecorder:
         at the camera's pose, so the 3-D view shows where it looked from."""
         self._shown(event.station)
         image = np.ascontiguousarray(event.image, dtype=np.uint8)
-        eye, target, up = (np.asarray(v, dtype=float) for v in (event.eye, event.target, event.up))
-        forward = (target - eye) / np.linalg.norm(target - eye)
-        right = np.cross(forward, up)
-        right /= np.linalg.norm(right)
+        right, up, forward = camera_axes(event.eye, event.target)
         camera = f"world/mast_camera/{event.station}"
         # The camera's axes in the world: right, down, forward (rerun's RDF convention).
-        rotation = np.column_stack([right, np.cross(forward, right), forward])
-        self.stream.log(camera, rr.Transform3D(translation=eye, mat3x3=rotation))
+        rotation = np.column_stack([right, -up, forward])
+        self.stream.log(camera, rr.Transform3D(translation=event.eye, mat3x3=rotation))
         height, width = image.shape[:2]
         self.stream.log(
             f"{camera}/image",

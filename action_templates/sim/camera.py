@@ -18,19 +18,13 @@ import numpy as np
 import pybullet
 from numpy.typing import NDArray
 
+from ..control.geometry import camera_axes, up_hint
+
 Vector = NDArray[np.float64]
 #: Near and far clipping distances of the camera, m.
 NEAR_M, FAR_M = 0.01, 50.0
 #: The ground patch's colour (RGBA, 0..1): a dusty grey-brown regolith.
 GROUND_RGBA = (0.62, 0.52, 0.42, 1.0)
-
-
-def up_vector(eye: Vector, target: Vector) -> Vector:
-    """Return the camera's up direction: world z, or world x when it looks (nearly) straight
-    up or down (the image's top then points along +x)."""
-    forward = np.asarray(target, dtype=float) - np.asarray(eye, dtype=float)
-    forward /= np.linalg.norm(forward)
-    return np.array([1.0, 0.0, 0.0]) if abs(forward[2]) > 0.999 else np.array([0.0, 0.0, 1.0])
 
 
 def render_rgb(
@@ -44,13 +38,15 @@ def render_rgb(
     """Return the RGB image (uint8, height_px × width_px × 3) a pinhole camera at ``eye``
     looking at ``target`` (true world, m) sees, ``fov_deg`` its vertical field of view.
 
-    The up direction is :func:`up_vector`'s; the aspect ratio is width/height (square
-    pixels). Rendered with the TinyRenderer (no display needed).
+    PyBullet is given :func:`~..control.geometry.up_hint` as the up direction, which gives
+    the image the up of :func:`~..control.geometry.camera_axes`; the aspect ratio is
+    width/height (square pixels). Rendered with the TinyRenderer (no display needed).
     """
     eye, target = np.asarray(eye, dtype=float), np.asarray(target, dtype=float)
     if np.linalg.norm(target - eye) < 1e-9:
         raise ValueError("the camera cannot look at its own position")
-    view = pybullet.computeViewMatrix(eye.tolist(), target.tolist(), up_vector(eye, target))
+    forward = camera_axes(eye, target)[2]
+    view = pybullet.computeViewMatrix(eye.tolist(), target.tolist(), up_hint(forward))
     projection = pybullet.computeProjectionMatrixFOV(fov_deg, width_px / height_px, NEAR_M, FAR_M)
     _, _, rgba, _, _ = pybullet.getCameraImage(
         width_px,
