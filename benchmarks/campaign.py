@@ -70,22 +70,18 @@ def main() -> None:
 
     walls = {}
     for workers in (1, 2):
-        executor = LocalPoolExecutor(workers)
-        try:
+        with LocalPoolExecutor(workers) as executor:
             start = warm(executor, trials, workers)
             walls[f"local pool, {workers} worker(s)"] = timed(executor, trials)
-        finally:
-            executor.close()
         print(f"  local pool of {workers}: started in {start:.1f} s")
     from distributed import LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
-        executor = DaskExecutor(cluster.scheduler_address)
-        try:
-            start = warm(executor, trials, 2)
-            walls["Dask LocalCluster, 2 workers"] = timed(executor, trials)
-        finally:
-            executor.close()
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster,
+        DaskExecutor(cluster.scheduler_address) as executor,
+    ):
+        start = warm(executor, trials, 2)
+        walls["Dask LocalCluster, 2 workers"] = timed(executor, trials)
     print(f"  Dask LocalCluster of 2: workers warmed in {start:.1f} s")
     base = walls["local pool, 1 worker(s)"]
     for name, wall in walls.items():

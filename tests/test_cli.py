@@ -302,7 +302,7 @@ def test_an_interrupted_campaign_ends_its_progress_line(tmp_path, capsys, monkey
     from action_templates.cli import campaign
     from action_templates.execution.interrupts import Interrupted
 
-    def stopped(trials, executor, out, progress):
+    def stopped(trials, executor, out, progress, identity):
         progress("trials", 0.5)
         raise Interrupted(2)
 

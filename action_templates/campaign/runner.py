@@ -89,13 +89,17 @@ def run_campaign(
     executor: TrialExecutor,
     out: Path,
     progress: Callable[[str, float], None] | None = None,
+    identity: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Run the trials not yet in ``out/trials.csv``; return every row, old and new.
 
     ``out`` must be new, empty or this campaign's own folder, and no other run may be
-    writing into it (``InputError`` otherwise)."""
-    record_campaign(out, campaign_identity(trials))
-    with OutputFolder(out, force=True):  # locked while the trials run
+    writing into it (``InputError`` otherwise). ``identity`` is the trials'
+    :func:`~.identity.campaign_identity`, if the caller has it already (it hashes the soil
+    or layout file)."""
+    identity = campaign_identity(trials) if identity is None else identity
+    with OutputFolder(out, force=True):  # locked while the record is written, the trials run
+        record_campaign(out, identity)
         return _run_trials(trials, executor, out / TRIALS_FILE, progress)
 
 

@@ -145,14 +145,15 @@ def run_campaign_command(args: argparse.Namespace) -> int:
             for controller in args.controllers
             for trial in range(args.trials)
         ]
-    out = args.out or default_folder(campaign_identity(trials))
-    check_folder(out, campaign_identity(trials))  # another campaign's folder: name the change
+    identity = campaign_identity(trials)
+    out = args.out or default_folder(identity)
+    check_folder(out, identity)  # another campaign's folder: name the change
     check_fresh(args, out)
     bar = progress_bar(f"campaign {name}")
     with interruptible():
         try:
             with bar.running(), _executor(args) as executor:  # a signal ends the workers
-                rows = run_campaign(trials, executor, out, bar)
+                rows = run_campaign(trials, executor, out, bar, identity)
         except Interrupted as stop:  # printed with this, exit 130 or 143
             kept = len(kept_rows(out / TRIALS_FILE)[1])
             stop.detail = (

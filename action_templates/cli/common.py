@@ -8,6 +8,7 @@ did (a line a step or a station, the files written); ``--verbose`` adds each ste
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -18,6 +19,8 @@ from ..progress import ProgressBar
 from ..soil.parameters import Soil, resolve_soil
 
 QUIET, NORMAL, VERBOSE = 0, 1, 2
+#: The soil-file block an identification or a fit writes into --out.
+EMPIRICAL_FILE = "empirical.yaml"
 _level = NORMAL
 
 
@@ -118,11 +121,17 @@ def _allowed(args: argparse.Namespace) -> tuple[bool, str]:
     return args.force, "--force to overwrite"
 
 
-def output_folder(args: argparse.Namespace, out: Path | None = None) -> OutputFolder:
+def output_folder(
+    args: argparse.Namespace, out: Path | None = None
+) -> OutputFolder | contextlib.nullcontext:
     """Return the checked, locked ``--out`` folder (or ``out``), refused when not empty
-    unless ``--force`` or ``--resume``."""
+    unless ``--force`` or ``--resume``; with neither (an optional ``--out`` not given), a
+    context that does nothing."""
+    folder = out or args.out
+    if folder is None:
+        return contextlib.nullcontext()
     allowed, how = _allowed(args)
-    return OutputFolder(out or args.out, allowed, how=how)
+    return OutputFolder(folder, allowed, how=how)
 
 
 def check_fresh(args: argparse.Namespace, out: Path) -> None:

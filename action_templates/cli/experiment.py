@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from contextlib import ExitStack
 from pathlib import Path
 
 from ..control import CONTROLLER_NAMES as CONTROLLERS
@@ -38,13 +37,21 @@ from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.models import MODEL_BUILDERS
 from ..soil.parameters import PAPER_SOILS, Soil, resolve_soil
 from ..soil.truth import TRUTH_BUILDERS
-from .common import add_out, output_folder, plural, progress_bar, resolve_soils, say, verdict
+from .common import (
+    EMPIRICAL_FILE,
+    add_out,
+    output_folder,
+    plural,
+    progress_bar,
+    resolve_soils,
+    say,
+    verdict,
+)
 
 TRUTH_CHOICES = ("default", *TRUTH_BUILDERS)
 #: The recording ``experiment --record`` writes into its --out folder.
 RECORDING = "recording.rrd"
 #: The soil-file block ``identify --out DIR`` writes.
-EMPIRICAL_FILE = "empirical.yaml"
 
 
 def _add_plant_arguments(parser: argparse.ArgumentParser) -> None:
@@ -302,9 +309,7 @@ def run_identify(args: argparse.Namespace) -> int:
     if min(args.velocities) <= 0 or args.noise < 0:
         raise InputError("(arguments)", None, "velocities", "speeds must be > 0, noise ≥ 0")
     soil = resolve_soil(args.soil)
-    with ExitStack() as folder:
-        if args.out:
-            folder.enter_context(output_folder(args))
+    with output_folder(args):
         settings = SuiteSettings(truth=args.truth, mismatch=args.mismatch, seed=args.seed)
         truth = soil_truth(soil, settings)
         with progress_bar(f"identify {soil.name}").running() as bar:

@@ -19,7 +19,6 @@ from ..execution.outputs import (
     OutputFolder,
     check_output_file,
     plain_name,
-    replacing,
     write_text,
 )
 from ..execution.report import write_report
@@ -114,9 +113,7 @@ def run_plan(args: argparse.Namespace) -> int:
     """Print the plan (as text or JSON); with ``--out`` write it and its PDDL."""
     layout = load_layout(args.layout)
     registry = load_registry(args.templates, args.models)
-    with ExitStack() as folder:
-        if args.out:
-            folder.enter_context(output_folder(args))
+    with output_folder(args):
         plan = plan_network(layout, registry)
         used, warnings = _user_templates(registry, plan)
         document = plan_document(plan, warnings)
@@ -372,8 +369,7 @@ def _write_outputs(
     """Write the report, the map and (if asked) StationXML, each atomically; return the
     paths."""
     json_path, md_path = write_report(run, out, survey)
-    with replacing(out / "map.png") as temporary:
-        save_figure(plot_network_map(run), temporary)
+    save_figure(plot_network_map(run), out / "map.png")  # atomically, as every figure
     written = [json_path, md_path, out / "map.png"]
     if stationxml and sensor is not None:
         written.append(write_stationxml(run, stationxml, sensor))

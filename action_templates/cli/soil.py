@@ -9,7 +9,6 @@ import io
 import shlex
 import sys
 import time
-from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +29,7 @@ from ..soil.feme import SPIKE_LENGTH_M, beta_range_deg, critical_n_factors, n_fa
 from ..soil.models import MODEL_BUILDERS, build_model
 from ..soil.parameters import SOILS_DIR, Soil, resolve_soil, shipped_soil_names
 from .common import (
+    EMPIRICAL_FILE,
     add_out,
     output_folder,
     plural,
@@ -46,7 +46,7 @@ MAX_POINTS = 100_000  # depths ``predict`` evaluates at most
 STYLES = {"feme": "-", "penetration": ":", "dem": "-.", "empirical": "--"}
 #: The files the sub-commands write into their --out folder.
 FORCES_CSV, FORCES_PNG = "forces.csv", "forces.png"
-FIT_PNG, EMPIRICAL_FILE = "fit.png", "empirical.yaml"
+FIT_PNG = "fit.png"
 PROFILE_PNG = "profile.png"
 
 
@@ -214,9 +214,7 @@ def run_predict(args: argparse.Namespace) -> int:
     twice = sorted({m for m in args.model or () if args.model.count(m) > 1})
     if twice:  # the same curve twice, drawn over itself
         raise InputError("--model", None, "model", f"{', '.join(twice)} is given twice")
-    with ExitStack() as folder:
-        if args.out:  # checked before any work
-            folder.enter_context(output_folder(args))
+    with output_folder(args):  # checked before any work
         depth, curves = _predictions(soils, args)
         _print_predictions(depth, curves)
         if args.out:
@@ -317,9 +315,7 @@ def run_fit(args: argparse.Namespace) -> int:
     """Fit C1, C2 to a CSV of depth_m, force_n and print it as a soil-file block."""
     table = read_table(args.data, ("depth_m", "force_n"))
     depth, force = table.columns["depth_m"], table.columns["force_n"]
-    with ExitStack() as folder:
-        if args.out:  # checked before any work
-            folder.enter_context(output_folder(args))
+    with output_folder(args):  # checked before any work
         try:
             fit = fit_c1_c2(depth, force)
         except ValueError as exc:

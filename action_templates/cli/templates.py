@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-from contextlib import ExitStack
 from pathlib import Path
 
 from ..errors import InputError
@@ -192,11 +191,8 @@ def run_deploy_one(args: argparse.Namespace) -> int:
     if args.seeds < 1:
         raise InputError("--seeds", None, "seeds", f"must be at least 1, got {args.seeds}")
     soil = resolve_soil(args.soil)
-    results: list[SingleResult] = []
     registry = load_registry(args.templates, args.models)
-    with ExitStack() as folder:
-        if args.out:
-            folder.enter_context(output_folder(args))
+    with output_folder(args):
         args.record = args.out / RECORDING if args.out else None
         results = _deploy_seeds(args, soil, registry)
     tilts = [
