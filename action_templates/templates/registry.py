@@ -113,6 +113,8 @@ class Registry:
     templates: dict[str, ActionTemplate] = field(default_factory=dict)
     replaced: dict[str, str] = field(default_factory=dict)
     deployment: DeploymentProblem = field(default_factory=DeploymentProblem)
+    #: The ``--models`` folders (resolved) its templates' process models may come from.
+    model_folders: list[Path] = field(default_factory=list)
 
     def templates_for(self, object_types: Iterable[str]) -> list[ActionTemplate]:
         """Return the templates owned by the classes of the given objects' types."""
@@ -433,7 +435,9 @@ def load_registry(
         by_kind[_kind(doc)].append(doc)
     vocabulary = _vocabulary(by_kind["vocabulary"])
     registry = Registry(
-        vocabulary, deployment=deployment_problem(by_kind["vocabulary"], vocabulary)
+        vocabulary,
+        deployment=deployment_problem(by_kind["vocabulary"], vocabulary),
+        model_folders=model_folders,
     )
     template_docs = by_kind["action_template"]
     found = {doc.path.resolve() for doc in docs}
@@ -491,7 +495,6 @@ def validate_files(
     """
     folders = [Path(p).resolve() for p in paths if Path(p).is_dir()]
     registry = load_registry([*extra_folders, *folders], model_folders)
-    model_folders = check_folders(model_folders)
     names = [
         t.name
         for t in registry.templates.values()
@@ -504,7 +507,9 @@ def validate_files(
         doc = load_document(path)
         kind = _kind(doc)
         if kind == "action_template":
-            template, _ = _template(doc, registry.vocabulary, registry.classes, model_folders)
+            template, _ = _template(
+                doc, registry.vocabulary, registry.classes, registry.model_folders
+            )
             loaded = registry.templates.get(template.name)
             if template.replaces is not None and (
                 loaded is None or loaded.path != doc.path.resolve()
