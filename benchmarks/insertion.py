@@ -21,9 +21,14 @@ import pybullet
 
 from action_templates.control.factory import make_controller
 from action_templates.control.state import CartesianTarget
-from action_templates.experiment.insertion import InsertionSettings, bench_robot, run_insertion
+from action_templates.experiment.insertion import (
+    InsertionSettings,
+    bench_robot,
+    run_insertion,
+    spike_on_the_surface,
+)
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
-from action_templates.robot.frames import DOWN, NOMINAL_TIP
+from action_templates.robot.frames import DOWN
 from action_templates.soil.parameters import resolve_soil
 
 
@@ -67,11 +72,7 @@ def main() -> None:
 
     robot = bench_robot(truth)
     try:
-        start = np.array([0.55, 0.0, robot.height_at(0.55, 0.0)])
-        q0 = robot.reach(start, DOWN, NOMINAL_TIP)
-        robot.scene.arm.reset(q0)
-        robot.hand_over("g1")
-        robot.scene.start_soil("g1")
+        start, q0, _ = spike_on_the_surface(robot, InsertionSettings())
         target = CartesianTarget(start - np.array([0.0, 0.0, 0.02]), DOWN)
         world = robot.scene.world
         # Settle into the soil under control first, then time everything from that state.

@@ -25,7 +25,7 @@ from ..control.trajectory import TrapezoidalMove
 from ..robot.frames import DOWN, NOMINAL_TIP
 from ..robot.runtime import Robot
 from ..sim.scene import DeploymentScene
-from ..sim.soil_plant import PlantConfig
+from ..sim.soil_plant import PlantConfig, SoilPlant
 from ..soil.feme import SPIKE_LENGTH_M
 from ..soil.plant_truth import PlantTruth
 from ..soil.tabulated import TabulatedForce
@@ -164,6 +164,21 @@ def bench_robot(truth: PlantTruth, seed: int = 0, force_noise_n: float = 0.0) ->
     return Robot(scene, force_noise_n=force_noise_n, noise_seed=seed)
 
 
+def spike_on_the_surface(
+    robot: Robot, settings: InsertionSettings, plant_config: PlantConfig | None = None
+) -> tuple[Vector, Vector, SoilPlant]:
+    """Put the bench arm's held spike tip on the surface at ``settings.site_xy``, pointing
+    down, with the soil acting on it; return the tip's point (m), the arm's posture (rad)
+    and the soil plant."""
+    start = np.array([*settings.site_xy, robot.height_at(*settings.site_xy)])
+    posture = robot.reach(start, DOWN, NOMINAL_TIP)
+    if posture is None:
+        raise ValueError(f"the arm cannot hold the tip at {settings.site_xy} m")
+    robot.scene.arm.reset(posture)
+    robot.hand_over("g1")
+    return start, posture, robot.scene.start_soil("g1", plant_config)
+
+
 def warm_up(truth: PlantTruth, law: TabulatedForce) -> None:
     """Compile the 1 kHz loop's kernels in this process, or load them from numba's cache on
     disk: a few steps of every controller and of the joint loop on the bench, the spike in
@@ -171,11 +186,7 @@ def warm_up(truth: PlantTruth, law: TabulatedForce) -> None:
     compile the same kernels at once (concurrent first compiles can collide in the cache)."""
     robot = bench_robot(truth)
     try:
-        start = np.array([*InsertionSettings().site_xy, robot.height_at(0.55, 0.0)])
-        posture = robot.reach(start, DOWN, NOMINAL_TIP)
-        robot.scene.arm.reset(posture)
-        robot.hand_over("g1")
-        robot.scene.start_soil("g1")
+        start, posture, _ = spike_on_the_surface(robot, InsertionSettings())
         hold = CartesianTarget(start, DOWN)
         for name in CONTROLLERS:
             controller = make_controller(name, posture, law, float(start[2]))
@@ -202,14 +213,8 @@ def run_insertion(
     settings = settings or InsertionSettings()
     robot = bench_robot(truth, settings.seed, settings.force_noise_n)
     try:
-        surface_z = robot.height_at(*settings.site_xy)
-        start = np.array([*settings.site_xy, surface_z])
-        posture = robot.reach(start, DOWN, NOMINAL_TIP)
-        if posture is None:
-            raise ValueError(f"the arm cannot hold the tip at {settings.site_xy} m")
-        robot.scene.arm.reset(posture)
-        robot.hand_over("g1")
-        plant = robot.scene.start_soil("g1", plant_config)
+        start, posture, plant = spike_on_the_surface(robot, settings, plant_config)
+        surface_z = float(start[2])
         controller = make_controller(controller_name, posture, feed_forward_law, surface_z, gains)
         controller.reset()
         move = settings.move
