@@ -300,11 +300,12 @@ class RerunRecorder:
         os.close(fd)
         return Path(name)
 
-    def _flush(self) -> None:
-        """Flush the stream; a file that cannot be written (a full disk) is an
-        :class:`InputError` naming the recording, and the recorder then stops recording."""
+    def _flush(self, stream: rr.RecordingStream | None = None) -> None:
+        """Flush ``stream`` (by default the recorder's own); a file that cannot be written
+        (a full disk) is an :class:`InputError` naming the recording, and the recorder then
+        stops recording."""
         try:
-            self.stream.flush()
+            (self.stream if stream is None else stream).flush()
         except RuntimeError as exc:  # rerun's file writer stopped: it logged why
             self.failed = True
             raise InputError(self.path, None, "output", f"cannot be written: {exc}") from None
@@ -326,11 +327,7 @@ class RerunRecorder:
             merged.save(str(temporary), default_blueprint=blueprint(self.stations))
             for source in sources:
                 merged.send_chunks(RrdReader(str(source)).stream())
-            try:
-                merged.flush()
-            except RuntimeError as exc:  # not renamed onto the recording, which stays whole
-                self.failed = True
-                raise InputError(self.path, None, "output", f"cannot be written: {exc}") from None
+            self._flush(merged)  # on failure not renamed onto the recording, which stays whole
             merged.disconnect()
         self._merged = True
         for part in self._parts:
