@@ -142,7 +142,7 @@ def network_robot(plan: NetworkPlan, registry: Registry, seed: int) -> Robot:
         seed=seed,
         imu_noise_deg=float(properties.get("imu_noise_deg", 0.05)),
         imu_bias_deg=float(properties.get("imu_bias_deg", 0.2)),
-        height_at=lambda x, y: float(terrain.height_at(x, y)),
+        height_at=terrain.height_at,
         rack_capacity=layout.rack_capacity,
     )
     beacon = None
@@ -168,8 +168,8 @@ def _stations(plan: NetworkPlan) -> dict[str, StationOutcome]:
             placed.name,
             plan.assignment[placed.name],
             layout.soil_at(placed.site).name,
-            (*placed.planned, float(terrain.height(*placed.planned))),
-            (*placed.site, float(terrain.height(*placed.site))),
+            (*placed.planned, terrain.height_at(*placed.planned)),
+            (*placed.site, terrain.height_at(*placed.site)),
             moved_m=placed.moved_m,
             moved_because=placed.reason,
             tolerance_m=layout.tolerances.distance_m,

@@ -87,6 +87,7 @@ class RerunRecorder:
         self.stream.save(str(self._part))
         self.stream_id = self.stream.get_recording_id()
         self.plan = None
+        self._sources: list[tuple[float, float, float]] = []  # a network's, 0.1 m above ground
         self.robots = RobotDrawing(self.stream, TIMELINE, STEP_TIMELINE)
         self.stations: list[str] = []  # in the order the blueprint shows them
         self._station = "run"  # the station the current step works for
@@ -163,21 +164,26 @@ class RerunRecorder:
             static=True,
         )
         layout = plan.layout
-        lander = (*layout.lander, float(terrain.height(*layout.lander)))
+        lander = (*layout.lander, terrain.height_at(*layout.lander))
         log.log(
             "world/lander",
             rr.Boxes3D(centers=[lander], half_sizes=[[0.8, 0.8, 0.6]], colors=[[200, 200, 200]]),
             static=True,
         )
-        sources = [(*s.position, float(terrain.height(*s.position)) + 0.1) for s in layout.sources]
+        self._sources = [
+            (*s.position, terrain.height_at(*s.position) + 0.1) for s in layout.sources
+        ]
         log.log(
             "world/sources",
             rr.Points3D(
-                sources, radii=0.25, colors=[[230, 60, 40]], labels=[s.name for s in layout.sources]
+                self._sources,
+                radii=0.25,
+                colors=[[230, 60, 40]],
+                labels=[s.name for s in layout.sources],
             ),
             static=True,
         )
-        planned = [(*r.site, float(terrain.height(*r.site)) + 0.05) for r in plan.receivers]
+        planned = [(*r.site, terrain.height_at(*r.site) + 0.05) for r in plan.receivers]
         log.log(
             "world/planned",
             rr.Points3D(
@@ -186,7 +192,7 @@ class RerunRecorder:
             static=True,
         )
         for i, leg in enumerate(plan.legs):
-            path = [(x, y, float(terrain.height(x, y)) + 0.1) for x, y in leg.path]
+            path = [(x, y, terrain.height_at(x, y) + 0.1) for x, y in leg.path]
             log.log(
                 f"world/route/{i}", rr.LineStrips3D([path], colors=[[40, 120, 230]]), static=True
             )
@@ -283,10 +289,7 @@ class RerunRecorder:
             ),
         )
         if self.plan is not None:
-            lines = []
-            for source in self.plan.layout.sources:
-                z = float(self.plan.terrain.height(*source.position)) + 0.1
-                lines.append([(*source.position, z), built])
+            lines = [[source, built] for source in self._sources]
             self.stream.log(
                 f"world/source_receiver/{station.name}",
                 rr.LineStrips3D(lines, colors=[[230, 60, 40, 120]]),
