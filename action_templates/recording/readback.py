@@ -26,8 +26,9 @@ SERIES = (
 )
 
 
-def _chunks(path: Path):
-    return RrdReader(str(path)).stream().collect().stream().to_chunks()
+def _chunks(path: Path) -> list:
+    """Return the chunks of a recording file (decoded once)."""
+    return list(RrdReader(str(path)).stream().collect().stream().to_chunks())
 
 
 def _seconds(batch) -> np.ndarray:
@@ -38,8 +39,13 @@ def read_columns(path: Path, component: str) -> dict[str, dict[str, np.ndarray]]
     """Read every row of ``component`` (e.g. ``Transform3D:translation``) on ``sim_time``:
     entity path -> {"time_s", "step" (when logged), "values" (one row each, in time order)}.
     """
+    return _columns(_chunks(path), component)
+
+
+def _columns(chunks: list, component: str) -> dict[str, dict[str, np.ndarray]]:
+    """Read :func:`read_columns` from a recording's chunks."""
     rows: dict[str, list[tuple[float, int, object]]] = {}
-    for chunk in _chunks(path):
+    for chunk in chunks:
         batch = chunk.to_record_batch()
         names = batch.schema.names
         if component not in names or TIMELINE not in names:
@@ -79,8 +85,13 @@ def entity_paths(path: Path) -> set[str]:
 
 def read_static(path: Path, component: str) -> dict[str, list]:
     """Read a static component: entity path -> its values (e.g. ``Asset3D:blob``)."""
+    return _static(_chunks(path), component)
+
+
+def _static(chunks: list, component: str) -> dict[str, list]:
+    """Read :func:`read_static` from a recording's chunks."""
     read = {}
-    for chunk in _chunks(path):
+    for chunk in chunks:
         if not chunk.is_static:
             continue
         batch = chunk.to_record_batch()
@@ -113,11 +124,12 @@ def frames_at(path: Path, time_s: float) -> dict[str, np.ndarray]:
     """Return world transforms (4 × 4, m) at ``time_s`` composed along the recording's
     transform tree: ``rover`` (its base), ``arm_0`` … ``arm_7`` (the arm's link frames),
     and every geophone's housing by its name."""
-    translations = read_columns(path, "Transform3D:translation")
-    quaternions = read_columns(path, "Transform3D:quaternion")
+    chunks = _chunks(path)
+    translations = _columns(chunks, "Transform3D:translation")
+    quaternions = _columns(chunks, "Transform3D:quaternion")
     mount = transform(
-        read_static(path, "Transform3D:translation")["/world/arm/mount"][0],
-        read_static(path, "Transform3D:quaternion")["/world/arm/mount"][0],
+        _static(chunks, "Transform3D:translation")["/world/arm/mount"][0],
+        _static(chunks, "Transform3D:quaternion")["/world/arm/mount"][0],
     )
 
     def at(entity: str) -> np.ndarray:
