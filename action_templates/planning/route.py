@@ -100,6 +100,8 @@ class TraversabilityGraph:
             shape=(size, size),
         )
         self._centres = list(zip(gx.ravel().tolist(), gy.ravel().tolist(), strict=True))
+        #: No path costs more than every edge once: a search this far finds any reachable cell.
+        self._costliest_m = float(w.sum()) + 1.0
 
     def node(self, point: XY) -> int:
         """Return the passable cell nearest to ``point`` (the first of equals, by index).
@@ -150,18 +152,21 @@ class TraversabilityGraph:
         way needs (a limit from the straight distance, grown fourfold until it is found)."""
         source, target = self.node(start), self.node(end)
         first = 2.0 * math.dist(start, end) + 4.0 * self.step_m
-        for limit in (first, 4 * first, 16 * first, np.inf):
-            costs, tree = self.search(source, limit)
-            if np.isfinite(costs[target]):
-                return self.leg(("", start), ("", end), tree_path(tree, target)).path
-        return (start, end)
+        costs, tree = self._grown_search(source, target, first, self._costliest_m)
+        if not np.isfinite(costs[target]):
+            return (start, end)
+        return self._through(start, end, tree_path(tree, target))
 
     def leg(self, start: tuple[str, XY], end: tuple[str, XY], nodes: Sequence[int]) -> Leg:
         """Return the leg from ``start`` to ``end`` (name, position) through the cells of
         ``nodes``, its length measured along them, m."""
-        points = [start[1], *map(self._centres.__getitem__, nodes), end[1]]
+        points = self._through(start[1], end[1], nodes)
         length = sum(map(math.dist, points[:-1], points[1:]))
-        return Leg(start[0], end[0], tuple(points), length)
+        return Leg(start[0], end[0], points, length)
+
+    def _through(self, start: XY, end: XY, nodes: Sequence[int]) -> tuple[XY, ...]:
+        """Return the points from ``start`` through the cells of ``nodes`` to ``end``, m."""
+        return (start, *map(self._centres.__getitem__, nodes), end)
 
     def tour(self, lander: XY, sites: Sequence[tuple[str, XY]], capacity: int) -> list[Leg]:
         """Return the legs of a greedy tour visiting every site, refilling at the lander.
@@ -219,7 +224,14 @@ class TraversabilityGraph:
         # start a little beyond the nearest target's straight distance, and never search
         # beyond the cost by the lander (with a margin for the sums' rounding).
         ceiling = by_lander * (1 + 1e-9) + 1e-9
-        limit = min(ceiling, 2.0 * straight + 2.0 * self.step_m)
+        return self._grown_search(source, targets, 2.0 * straight + 2.0 * self.step_m, ceiling)
+
+    def _grown_search(
+        self, source: int, targets: NDArray | int, first: float, ceiling: float
+    ) -> tuple[NDArray, NDArray]:
+        """Return a search from ``source`` whose cost limit starts at ``first`` and grows
+        fourfold, up to ``ceiling``, until it takes in one of ``targets``."""
+        limit = min(ceiling, first)
         while True:
             costs, tree = self.search(source, limit)
             if np.isfinite(costs[targets]).any() or limit >= ceiling:
