@@ -42,7 +42,7 @@ def _floor_calls(robot):
     arm = robot.scene.arm
     geophone = robot.scene.geophones["g1"]
     client, body, joints, dock = arm.client, arm.body, arm.joints, geophone._dock
-    zero3, torques = [0.0, 0.0, 0.0], [0.0] * arm.dof
+    zero3, torques, unread = [0.0, 0.0, 0.0], [0.0] * arm.dof, [0.0] * arm.dof
 
     world, torque_control = pybullet.WORLD_FRAME, pybullet.TORQUE_CONTROL
 
@@ -55,7 +55,7 @@ def _floor_calls(robot):
             pybullet.applyExternalForce(geophone.body, -1, zero3, position, world, client)
             pybullet.applyExternalTorque(geophone.body, -1, zero3, world, client)
             pybullet.setJointMotorControlArray(
-                body, joints, torque_control, forces=torques, physicsClientId=client
+                body, joints, torque_control, unread, unread, torques, unread, unread, client
             )
             pybullet.stepSimulation(client)
 

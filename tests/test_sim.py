@@ -129,6 +129,34 @@ def test_bias_torque_holds_the_arm_still(world):
     assert np.abs(arm.joint_state()[0] - READY_POSTURE).max() > 0.01
 
 
+def test_torque_command_steps_the_arm_as_pybullets_torque_call_by_keywords():
+    """The torque command passes PyBullet's call its unread targets and gains by position
+    (zeros): the arm moves as under the documented ``forces=`` call, bit for bit."""
+    torques = np.random.default_rng(3).normal(0.0, 20.0, (300, 7))
+    trajectories = []
+    for by_keywords in (False, True):
+        with World(9.80665) as world:
+            arm = Arm(world.client, ROBOT)
+            arm.reset(READY_POSTURE)
+            command = arm.torque_command()
+            for torque in torques:
+                if by_keywords:
+                    clipped = np.clip(torque, -arm.torque_limits_nm, arm.torque_limits_nm)
+                    pybullet.setJointMotorControlArray(
+                        arm.body,
+                        arm.joints,
+                        pybullet.TORQUE_CONTROL,
+                        forces=clipped.tolist(),
+                        physicsClientId=world.client,
+                    )
+                else:
+                    command(torque)
+                world.step()
+            trajectories.append(np.concatenate(arm.joint_state()))
+    assert np.abs(trajectories[0][:7] - READY_POSTURE).max() > 0.01  # the torques moved it
+    np.testing.assert_array_equal(trajectories[0], trajectories[1])
+
+
 @pytest.fixture
 def docked(clay):
     """The bench: the rover's arm holding a docked geophone with its tip on the surface."""

@@ -56,13 +56,14 @@ class MotionLoop:
     def __init__(
         self,
         scene: DeploymentScene,
-        robot_state: Callable[[], RobotState],
+        state_reader: Callable[[], Callable[[], RobotState]],
         reach: Callable[[Vector, Vector], Vector | None],
         gains: ImpedanceGains,
         joint_controller: JointController | None = None,
     ) -> None:
         self._scene = scene
-        self._robot_state = robot_state
+        #: Returns a reader of the robot's own state for what it holds now (one a motion).
+        self._state_reader = state_reader
         self._reach = reach
         #: The impedance gains a line is followed with by default (the robot file's).
         self.gains = gains
@@ -82,7 +83,9 @@ class MotionLoop:
         ``stop_when(state)`` ended the motion early, else True.
         """
         timestep = self._scene.timestep_s
-        robot_state, command, step = self._robot_state, controller.command, self._scene.step
+        # What every step calls, looked up once: nothing grasps, releases, starts the soil or
+        # drives during a motion.
+        robot_state, command, step = self._state_reader(), controller.command, self._scene.stepper()
         for i in range(round(duration_s / timestep)):
             t = i * timestep
             state = robot_state()
@@ -97,7 +100,7 @@ class MotionLoop:
 
     def idle(self, duration_s: float) -> None:
         """Hold the joints where they are (gravity compensation and joint damping) a while."""
-        q = self._robot_state().q.copy()
+        q = self._state_reader()().q.copy()
         # A path that never starts (s, ṡ, s̈ = 0 at every t): q_d = q, q̇_d = q̈_d = 0 exactly.
         hold = _JointPath(self.joint_controller, q, q, math.inf)
         self.follow(hold, _time_on_path, duration_s)
@@ -134,7 +137,7 @@ class MotionLoop:
         moves); the controller defaults to impedance with the robot's gains. Return False
         if ``stop_when(state)`` stopped the motion early.
         """
-        state = self._robot_state()
+        state = self._state_reader()()
         start = state.position
         if controller is None:
             controller = ImpedanceController(state.q, self.gains)

@@ -10,6 +10,8 @@ and axis as the rover's cameras see it, and rendered camera images. Lengths in m
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -37,13 +39,25 @@ class Perception:
     def sensed_force_z(self) -> float:
         """Return the vertical force the docking interface's sensor reads, tared for the
         held geophone's weight, with the sensor's errors (N, up positive;
-        :mod:`~..sim.force_sensor`)."""
+        :mod:`~..sim.force_sensor`); 0 with nothing held."""
+        read = self.force_reader()
+        return 0.0 if read is None else read()
+
+    def force_reader(self) -> Callable[[], float] | None:
+        """Return a function that reads :meth:`sensed_force_z` now, each time it is called,
+        for the geophone held now (None with nothing held): the 1 kHz loop takes one a
+        motion, and nothing is taken or let go during one."""
         held = self._end_effector.held
         if held is None:
-            return 0.0
-        geophone = self._scene.geophones[held.name]
-        force = geophone.dock_force_z() + geophone.mass_kg * self._scene.gravity_m_s2
-        return self._end_effector.force_sensor.read(float(force), self._scene.time_s)
+            return None
+        scene, read = self._scene, self._end_effector.force_sensor.read
+        geophone = scene.geophones[held.name]
+        dock_force_z, weight = geophone.dock_force_z, geophone.mass_kg * scene.gravity_m_s2
+
+        def sensed() -> float:
+            return read(float(dock_force_z() + weight), scene.time_s)
+
+        return sensed
 
     def has_imu(self, name: str) -> bool:
         """Return whether geophone ``name`` is in the world (its IMU answers)."""

@@ -24,7 +24,7 @@ own stream (:mod:`..noise`). Lengths in m, angles in rad, forces in N, times in 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,7 +79,7 @@ class Robot:
         self.perception = Perception(scene, self.belief, self.end_effector)
         #: The impedance gains of the robot file (its stiffness, damping, null space).
         self.gains = impedance_gains(scene.robot)
-        self.motion = MotionLoop(scene, self.robot_state, self.reach, self.gains)
+        self.motion = MotionLoop(scene, self.state_reader, self.reach, self.gains)
         self.truth = TruthProbe(scene)
         scene.arm.reset(self.kinematics.stowed)
 
@@ -150,13 +150,17 @@ class Robot:
     def robot_state(self) -> RobotState:
         """Return the controller's view of the arm at the tool point, in the believed world,
         with the wrist sensor's tared vertical force (0 with nothing held)."""
-        # What is held asked once: the 1 kHz loop's state (tool_point, sensed_force_z).
+        return self.state_reader()()
+
+    def state_reader(self) -> Callable[[], RobotState]:
+        """Return a function that reads :meth:`robot_state` now, each time it is called,
+        for what is held now (its tool point, its sensor): what the 1 kHz loop takes once a
+        motion (:meth:`.arm.Arm.state_reader`)."""
         held = self.end_effector.held
+        arm, offset = self.scene.arm, self.belief.odometry_error  # changed in place only
         if held is None:
-            return self.scene.arm.robot_state(self.kinematics.face, self.belief.odometry_error)
-        return self.scene.arm.robot_state(
-            held.tip_in_flange(), self.belief.odometry_error, self.perception.sensed_force_z()
-        )
+            return arm.state_reader(self.kinematics.face, offset)
+        return arm.state_reader(held.tip_in_flange(), offset, self.perception.force_reader())
 
     # -- verbs across concerns ---------------------------------------------------------------
     def drive(self, yaw: float, way: Sequence[tuple[float, float]]) -> tuple[float, float]:

@@ -18,6 +18,8 @@ in N·m.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -271,34 +273,69 @@ class Arm:
         ``offset`` (m) is subtracted from the tool position (the odometry error, so that the
         state is in the believed world); ``tool_force_z`` is the wrist sensor's reading (N).
         """
-        # The client by position: a keyword costs 0.1 µs, and this runs every millisecond.
-        states = pybullet.getJointStates(self.body, self.joints, self.client)
-        joints, dof = self._joints, self._dof  # filled in place: 0.35 µs less than an array
-        for i, joint in enumerate(states):  # built from lists (the kernel copies it)
-            joints[i] = joint[0]
-            joints[dof + i] = joint[1]
-        packed = np.empty(self._state_size)  # the state's own; filled by the kernel
-        chain_terms_into(
-            self._chain,
-            joints,
-            self._mount,
-            tool_point_link,
-            ORIGIN if offset is None else offset,
-            packed,
+        return self.state_reader(tool_point_link, offset, lambda: tool_force_z)()
+
+    def state_reader(
+        self,
+        tool_point_link: Vector,
+        offset: Vector | None = None,
+        tool_force_z: Callable[[], float] | None = None,
+    ) -> Callable[[], RobotState]:
+        """Return a function that reads :meth:`robot_state` now, each time it is called.
+
+        What a reading needs is looked up once, here (the 1 kHz loop takes one reader a
+        motion: an attribute looked up costs every step); the arrays are read where they
+        stand, so a rover moved (:meth:`place`), a payload declared (:meth:`set_payload`) or
+        an offset changed in place shows in the next reading. ``tool_force_z`` reads the
+        wrist sensor (N; 0 without it), before the joints, as :meth:`robot_state` did.
+        """
+        body, joints, client, get_states = (
+            self.body,
+            self.joints,
+            self.client,
+            pybullet.getJointStates,
         )
-        return RobotState(packed, dof, tool_force_z)
+        buffer, dof, size = self._joints, self._dof, self._state_size
+        chain, mount, empty = self._chain, self._mount, np.empty
+        offset = ORIGIN if offset is None else offset
+
+        def read() -> RobotState:
+            force = 0.0 if tool_force_z is None else tool_force_z()
+            # The client by position: a keyword costs 0.1 µs, and this runs every millisecond.
+            states = get_states(body, joints, client)
+            for i, joint in enumerate(states):  # filled in place: 0.35 µs less than an array
+                buffer[i] = joint[0]  # built from lists (the kernel copies it)
+                buffer[dof + i] = joint[1]
+            packed = empty(size)  # the state's own; filled by the kernel
+            chain_terms_into(chain, buffer, mount, tool_point_link, offset, packed)
+            return RobotState(packed, dof, force)
+
+        return read
 
     def apply_torque(self, torque: Vector) -> None:
         """Command joint torques (N·m), clipped to the joints' limits, for the next step."""
-        clipped = self._torque
-        clip_torque(torque, self.torque_limits_nm, clipped)
-        pybullet.setJointMotorControlArray(
-            self.body,
-            self.joints,
-            pybullet.TORQUE_CONTROL,
-            forces=clipped.tolist(),
-            physicsClientId=self.client,
+        self.torque_command()(torque)
+
+    def torque_command(self) -> Callable[[Vector], None]:
+        """Return a function that does :meth:`apply_torque`, its lookups made once.
+
+        Every argument of PyBullet's call by position: its keywords cost 0.45 µs a call. The
+        target positions and velocities it then takes (zeros) and the gains (zeros) are not
+        read in torque control (the arm moves as under the ``forces=`` call, bit for bit:
+        tests/test_sim.py)."""
+        body, joints, client, mode = self.body, self.joints, self.client, pybullet.TORQUE_CONTROL
+        clipped, limits, command = (
+            self._torque,
+            self.torque_limits_nm,
+            pybullet.setJointMotorControlArray,
         )
+        unread = [0.0] * self._dof
+
+        def apply(torque: Vector) -> None:
+            clip_torque(torque, limits, clipped)
+            command(body, joints, mode, unread, unread, clipped.tolist(), unread, unread, client)
+
+        return apply
 
 
 @numba.njit(cache=True, error_model="numpy")

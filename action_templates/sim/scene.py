@@ -170,13 +170,31 @@ class DeploymentScene:
     # -- stepping --------------------------------------------------------------------------
     def step(self, torque: Vector) -> None:
         """Let every soil plant act, apply ``torque`` to the arm and advance one step."""
-        for plant in self.plants.values():
-            plant.step()
-        self.arm.apply_torque(torque)
-        self.world.step()
-        self.time_s += self.world.timestep_s
-        if self.tape is not None and self.time_s >= self.tape.due_s:
-            self.tape.sample(self)
+        self.stepper()(torque)
+
+    def stepper(self) -> Callable[[Vector], None]:
+        """Return a function that does :meth:`step`, what it needs looked up once: the soil
+        plants acting now, the arm's torque command (:meth:`.arm.Arm.torque_command`), the
+        world's step. The 1 kHz loop takes one a motion (nothing starts or stops a plant,
+        freezes or thaws a geophone during one); a tape attached is looked for every step."""
+        plants = tuple(plant.stepper() for plant in self.plants.values())
+        apply_torque, advance, timestep = (
+            self.arm.torque_command(),
+            self.world.step,
+            self.timestep_s,
+        )
+
+        def step(torque: Vector) -> None:
+            for plant in plants:
+                plant()
+            apply_torque(torque)
+            advance()
+            self.time_s += timestep
+            tape = self.tape
+            if tape is not None and self.time_s >= tape.due_s:
+                tape.sample(self)
+
+        return step
 
     # -- deployed geophones out of the loop ---------------------------------------------------
     def freeze(self, name: str) -> None:

@@ -59,6 +59,7 @@ torque, two PyBullet calls a step.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numba
@@ -286,20 +287,32 @@ class SoilPlant:
 
     def step(self) -> None:
         """Compute the soil's action on the spike now and apply it for the next step."""
-        geophone, state = self.geophone, self.state
-        body, client = geophone.body, geophone.client
-        # The client by position: a keyword costs 0.1 µs a call, and this runs every millisecond.
-        position, orientation = pybullet.getBasePositionAndOrientation(body, client)
-        linear, angular = pybullet.getBaseVelocity(body, client)
-        report = state.report
-        soil_reaction(position, orientation, linear, angular, *self._kernel_arguments)
-        if report[ACTED]:
-            numbers = report.tolist()
-            world = pybullet.WORLD_FRAME
-            pybullet.applyExternalForce(
-                body, -1, numbers[FORCE : FORCE + 3], position, world, client
-            )
-            pybullet.applyExternalTorque(body, -1, numbers[TORQUE : TORQUE + 3], world, client)
+        self.stepper()()
+
+    def stepper(self) -> Callable[[], None]:
+        """Return a function that does :meth:`step`, what it needs looked up once (the
+        geophone's body as it is now: a frozen and thawed geophone has a new one, so a
+        stepper lasts one motion of the 1 kHz loop)."""
+        body, client = self.geophone.body, self.geophone.client
+        pose, velocity = pybullet.getBasePositionAndOrientation, pybullet.getBaseVelocity
+        push, turn, world = (
+            pybullet.applyExternalForce,
+            pybullet.applyExternalTorque,
+            pybullet.WORLD_FRAME,
+        )
+        arguments, report = self._kernel_arguments, self.state.report
+
+        def step() -> None:
+            # The client by position: a keyword costs 0.1 µs a call, and this runs every ms.
+            position, orientation = pose(body, client)
+            linear, angular = velocity(body, client)
+            soil_reaction(position, orientation, linear, angular, *arguments)
+            if report[ACTED]:
+                numbers = report.tolist()
+                push(body, -1, numbers[FORCE : FORCE + 3], position, world, client)
+                turn(body, -1, numbers[TORQUE : TORQUE + 3], world, client)
+
+        return step
 
 
 @numba.njit(cache=True, error_model="numpy")
