@@ -158,7 +158,9 @@ def _kernel_rock(
     soil's viscous ``soil_damping`` (N·s/m); ``step(depth, sinking)`` returns the report."""
     from action_templates.sim import soil_plant as sp
 
-    constants = np.zeros(sp.ROCK_UNLOADING + 1)
+    law = np.array([[0.0, 1.0], [0.0, 0.0]]) if law is None else law
+    state = sp.PlantState(1, law.shape[1])
+    constants = state.packed  # its head
     constants[sp.TIP_Z] = -0.11
     constants[sp.SPIKE_LENGTH] = constants[sp.SHAPE_LENGTH] = 0.09
     constants[sp.VERTICAL_STIFFNESS] = 2.0e4
@@ -166,24 +168,18 @@ def _kernel_rock(
     constants[sp.SPIKE_RADIUS], constants[sp.TIP_HALF_ANGLE] = 0.004, math.radians(30.0)
     constants[sp.ROCK_UNLOADING] = 1.0e5
     constants[sp.SOIL_DAMPING] = soil_damping
-    law = np.array([[0.0, 1.0], [0.0, 0.0]]) if law is None else law
-    layers = np.zeros((3, sp.LAYERS))
-    layers[0] = 1.0  # every layer below the spike: none acts
-    rocks = np.zeros((1, sp.ROCK_FIELDS))
+    state.law[:] = law
+    state.layers[0] = 1.0  # every layer below the spike: none acts
+    rocks = state.rocks
     rocks[0, sp.ROCK_OFFSET : sp.ROCK_OFFSET + 3] = rock_offset
     rocks[0, sp.ROCK_RADIUS], rocks[0, sp.ROCK_STIFFNESS] = radius, stiffness
     rocks[0, sp.ROCK_GIVE_WAY], rocks[0, sp.ROCK_PASSIVE] = 1e3, passive
-    memory, report = np.zeros(sp.MEMORY), np.zeros(sp.REPORT)
-    holding = np.ones(1, dtype=np.bool_)
 
     def step(depth: float, sinking: float = 0.0) -> np.ndarray:
         position = (0.0, 0.0, 0.11 - depth)
         still = (0.0, 0.0, 0.0)
-        sp.soil_reaction(
-            position, (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, -sinking), still, constants, law,
-            layers, memory, rocks, holding, report,
-        )  # fmt: skip
-        return report.copy()
+        sp.soil_reaction(position, (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, -sinking), still, state.packed)
+        return state.report.copy()
 
     return step, rocks
 

@@ -88,7 +88,8 @@ class PlantConfig:
 #: Soil layers along the spike's length for the lateral reaction.
 LAYERS = 24
 
-# The compiled step's arrays. Constants: the site's surface, the spike, the soil's springs.
+# The compiled step's one array (:class:`PlantState`), its head the constants: the site's
+# surface, the spike, the soil's springs, then how many samples the law has and how many rocks.
 (
     SURFACE_Z,
     GRADIENT_X,
@@ -109,7 +110,10 @@ LAYERS = 24
     SHAPE_LENGTH,
     SOIL_DAMPING,
     ROCK_UNLOADING,
-) = range(19)
+    SAMPLES,
+    ROCKS,
+) = range(21)
+CONSTANTS = ROCKS + 1
 # The soil's memory: the hole's plastic depth, whether the spike has entered (1.0), the
 # entry point on the surface, the entry axis and each layer's gap.
 HOLE, ENTERED, ENTRY_POINT, ENTRY_AXIS, GAPS = 0, 1, 2, 5, 8  # then each layer's gap
@@ -144,19 +148,43 @@ LAYER_DEPTH, LAYER_STIFFNESS, LAYER_ULTIMATE = 0, 1, 2
     ROCK_LATERAL,
 ) = (0, 1, 4, 7, 8, 9, 10, 11)
 REPORT = 12
+# Where the parts of the compiled step's array start after the constants: the soil's memory,
+# the report, the layers (3 rows of LAYERS), then the law's depths and forces, the rocks
+# (ROCK_FIELDS each) and whether each holds (1.0) or gave way (0.0).
+MEMORY_AT = CONSTANTS
+REPORT_AT = MEMORY_AT + MEMORY
+LAYERS_AT = REPORT_AT + REPORT
+LAW_AT = LAYERS_AT + 3 * LAYERS
 
 
 class PlantState:
-    """The soil's memory of the spike and the last step's forces (m, N), held in the
-    arrays the compiled step reads and writes."""
+    """The soil's memory of the spike and the last step's forces (m, N), held in the one
+    array the compiled step reads and writes (:data:`CONSTANTS` …: the site's constants,
+    the law, the layers and the rocks are in it too), for a law of ``samples`` samples and
+    ``rocks`` rocks. One array, not seven: numba's dispatch costs about 0.06 µs an array."""
 
-    def __init__(self, rocks: int) -> None:
-        self.memory = np.zeros(MEMORY)
+    def __init__(self, rocks: int, samples: int = 0) -> None:
+        rocks_at = LAW_AT + 2 * samples
+        holding_at = rocks_at + rocks * ROCK_FIELDS
+        #: The compiled step's array.
+        self.packed = np.zeros(holding_at + rocks)
+        self.packed[SAMPLES], self.packed[ROCKS] = samples, rocks
+        self.memory = self.packed[MEMORY_AT:REPORT_AT]
         #: Each layer's gap around the hole's centre line, m (a view of the memory).
         self.gaps_m = self.memory[GAPS:]
-        #: Which of the truth's rocks still hold (False: slipped away).
-        self.rocks_holding = np.ones(rocks, dtype=np.bool_)
-        self.report = np.zeros(REPORT)
+        self.report = self.packed[REPORT_AT:LAYERS_AT]
+        #: The layers' rows (:data:`LAYER_DEPTH` …), the law's depths over its forces (m, N)
+        #: and the rocks' rows (:data:`ROCK_OFFSET` …): views the plant fills.
+        self.layers = self.packed[LAYERS_AT:LAW_AT].reshape(3, LAYERS)
+        self.law = self.packed[LAW_AT:rocks_at].reshape(2, samples)
+        self.rocks = self.packed[rocks_at:holding_at].reshape(rocks, ROCK_FIELDS)
+        self._holding = self.packed[holding_at:]
+        self._holding[:] = 1.0
+
+    @property
+    def rocks_holding(self) -> NDArray[np.bool_]:
+        """Return which of the truth's rocks still hold (False: slipped away)."""
+        return self._holding != 0.0
 
     @property
     def hole_depth_m(self) -> float:
@@ -211,11 +239,11 @@ class SoilPlant:
         self.surface_gradient = np.array(surface_gradient, dtype=float)
         self.config = config or PlantConfig()
         cfg = self.config
-        self.state = PlantState(len(truth.rocks))
+        self.state = state = PlantState(len(truth.rocks), truth.law.depth_m.size)
         m = geophone.mass_kg
         geometry = geophone.geometry
         shape = truth.spike_shape
-        constants = np.zeros(ROCK_UNLOADING + 1)
+        constants = state.packed  # its head
         constants[SURFACE_Z] = surface_z
         constants[GRADIENT_X : GRADIENT_Y + 1] = self.surface_gradient
         constants[ORIGIN_X : ORIGIN_Y + 1] = geophone.tip()[:2]  # the plane is taken about it
@@ -245,17 +273,15 @@ class SoilPlant:
         constants[SHAPE_LENGTH] = shape.length_m
         constants[SOIL_DAMPING] = truth.damping_n_s_m
         constants[ROCK_UNLOADING] = ROCK_UNLOADING_N_M
-        law = np.vstack([truth.law.depth_m, truth.law.force_n])
+        state.law[:] = truth.law.depth_m, truth.law.force_n
         layer = geometry.spike_length_m / LAYERS
         depths = (np.arange(LAYERS) + 0.5) * layer
-        layers = np.vstack(
-            [
-                depths,
-                self.subgrade_n_m3 * depths * layer,
-                truth.strength.ultimate_reaction(depths) * layer,
-            ]
+        state.layers[:] = (
+            depths,
+            self.subgrade_n_m3 * depths * layer,
+            truth.strength.ultimate_reaction(depths) * layer,
         )
-        rocks = np.zeros((len(truth.rocks), ROCK_FIELDS))
+        rocks = state.rocks
         for i, rock in enumerate(truth.rocks):
             rocks[i, ROCK_OFFSET : ROCK_OFFSET + 3] = rock.centre_m
             rocks[i, ROCK_RADIUS] = rock.radius_m
@@ -263,21 +289,10 @@ class SoilPlant:
             rocks[i, ROCK_STIFFNESS] = rock.stiffness_n_m
             rocks[i, ROCK_DAMPING] = 2 * cfg.damping_ratio * math.sqrt(rock.stiffness_n_m * m)
             rocks[i, ROCK_PASSIVE] = rock.passive_n
-        state = self.state
-        #: What the compiled step takes besides the housing's motion, bound once.
-        self._kernel_arguments = (
-            constants,
-            law,
-            layers,
-            state.memory,
-            rocks,
-            state.rocks_holding,
-            state.report,
-        )
 
     def surface_at(self, x: float, y: float) -> float:
         """Return the surface's height at a point (m): the site's plane."""
-        return plane_height(self._kernel_arguments[0], x, y)
+        return plane_height(self.state.packed, x, y)
 
     @property
     def depth_m(self) -> float:
@@ -300,14 +315,13 @@ class SoilPlant:
             pybullet.applyExternalTorque,
             pybullet.WORLD_FRAME,
         )
-        arguments, report = self._kernel_arguments, self.state.report
+        plant, report = self.state.packed, self.state.report
 
         def step() -> None:
             # The client by position: a keyword costs 0.1 µs a call, and this runs every ms.
             position, orientation = pose(body, client)
             linear, angular = velocity(body, client)
-            soil_reaction(position, orientation, linear, angular, *arguments)
-            if report[ACTED]:
+            if soil_reaction(position, orientation, linear, angular, plant):
                 numbers = report.tolist()
                 push(body, -1, numbers[FORCE : FORCE + 3], position, world, client)
                 turn(body, -1, numbers[TORQUE : TORQUE + 3], world, client)
@@ -317,7 +331,8 @@ class SoilPlant:
 
 @numba.njit(cache=True, error_model="numpy")
 def plane_height(constants, x, y):
-    """Return the site's surface plane's height at (x, y), m, from the plant's constants."""
+    """Return the site's surface plane's height at (x, y), m, from the plant's constants
+    (the head of its array, :class:`PlantState`)."""
     c = constants
     return c[SURFACE_Z] + c[GRADIENT_X] * (x - c[ORIGIN_X]) + c[GRADIENT_Y] * (y - c[ORIGIN_Y])
 
@@ -328,27 +343,36 @@ def soil_reaction(
     orientation,
     linear,
     angular,
-    constants,
-    law,
-    layers,
-    memory,
-    rocks,
-    holding,
-    report,
+    plant,
 ):
-    """Compute one step of the soil's action on the spike (module doc) into ``report``.
+    """Compute one step of the soil's action on the spike (module doc) into the report;
+    return whether it acted (the tip below the surface).
 
     Takes the housing's motion as PyBullet gives it, tuples (typed by numba in a third of
     the time an array built from them takes): position (m), quaternion (x, y, z, w), linear
-    and angular velocity (m/s, rad/s); the truth ``law`` (depths over forces), the
-    ``layers`` (:data:`LAYER_DEPTH` …), the ``rocks`` (:data:`ROCK_OFFSET` …); updates the
-    soil's ``memory`` (the layers' gaps in it), the rocks' centres and which still ``hold``.
+    and angular velocity (m/s, rad/s); and the plant's one array (:class:`PlantState`): the
+    constants, the truth's law (depths over forces), the layers (:data:`LAYER_DEPTH` …),
+    the rocks (:data:`ROCK_OFFSET` …), the soil's memory (the layers' gaps in it), the
+    rocks' centres and which still hold, all updated in place.
     """
-    layer_depths = layers[LAYER_DEPTH]
-    layer_stiffness = layers[LAYER_STIFFNESS]
-    layer_ultimate = layers[LAYER_ULTIMATE]
+    c = plant
+    samples, count = int(c[SAMPLES]), int(c[ROCKS])
+    memory = plant[MEMORY_AT:REPORT_AT]
+    report = plant[REPORT_AT:LAYERS_AT]
+    layer_depths = plant[LAYERS_AT + LAYER_DEPTH * LAYERS : LAYERS_AT + (LAYER_DEPTH + 1) * LAYERS]
+    layer_stiffness = plant[
+        LAYERS_AT + LAYER_STIFFNESS * LAYERS : LAYERS_AT + (LAYER_STIFFNESS + 1) * LAYERS
+    ]
+    layer_ultimate = plant[
+        LAYERS_AT + LAYER_ULTIMATE * LAYERS : LAYERS_AT + (LAYER_ULTIMATE + 1) * LAYERS
+    ]
+    law_depth = plant[LAW_AT : LAW_AT + samples]
+    law_force = plant[LAW_AT + samples : LAW_AT + 2 * samples]
+    rocks_at = LAW_AT + 2 * samples
+    holding_at = rocks_at + count * ROCK_FIELDS
+    rocks = plant[rocks_at:holding_at].reshape(count, ROCK_FIELDS)
+    holding = plant[holding_at : holding_at + count]
     gaps = memory[GAPS:]
-    c = constants
     qx, qy, qz, qw = orientation
     axis = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))
     tip_z = c[TIP_Z]
@@ -362,11 +386,11 @@ def soil_reaction(
     report[:] = 0.0
     report[DEPTH] = depth
     if depth <= 0.0:
-        return
+        return False
 
     # Vertical: rigid-plastic with an elastic contact, the soil's viscous part while advancing.
     sinking = -linear[2]
-    yield_force = np.interp(depth, law[0], law[1]) + c[SOIL_DAMPING] * max(sinking, 0.0)
+    yield_force = np.interp(depth, law_depth, law_force) + c[SOIL_DAMPING] * max(sinking, 0.0)
     k = c[VERTICAL_STIFFNESS]
     memory[HOLE] = max(memory[HOLE], depth - yield_force / k)
     elastic = k * (depth - memory[HOLE]) + c[VERTICAL_DAMPING] * sinking
@@ -393,7 +417,7 @@ def soil_reaction(
         wx, wy, wz = angular
         rock_up = rock_side = 0.0
         for i in range(rocks.shape[0]):
-            if not holding[i]:
+            if holding[i] == 0.0:
                 continue
             rel = (
                 rocks[i, ROCK_CENTRE] - tip[0],
@@ -438,7 +462,7 @@ def soil_reaction(
             )
             push = max(elastic + rocks[i, ROCK_DAMPING] * closing, 0.0)
             if push >= rocks[i, ROCK_GIVE_WAY]:
-                holding[i] = False  # the rock slips out of the way
+                holding[i] = 0.0  # the rock slips out of the way
                 continue
             # Sideways the soil holds the rock with at most P_r: beyond, the rock is pushed
             # through the soil, away from the spike, until it carries no more.
@@ -529,3 +553,4 @@ def soil_reaction(
     report[ACTED] = 1.0
     report[FORCE], report[FORCE + 1], report[FORCE + 2] = fx, fy, fz
     report[TORQUE], report[TORQUE + 1], report[TORQUE + 2] = tx, ty, tz
+    return True
