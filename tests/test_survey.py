@@ -259,7 +259,8 @@ def test_no_inversion_or_estimator_of_the_survey_reaches_the_truth():
     ``coupling``, ``self_survey``) and none names anything true (``truth``, ``true_xy``,
     ``true_coupling``, ...); the dynamic check is the poisoned run above."""
     reached = _analysis_functions()
-    assert {"analyse", "invert", "find_branches", "pick", "akaike", "_couplings"} <= set(reached)
+    analysis = {"analyse", "invert", "find_branches", "pick_records", "sta_lta", "akaike"}
+    assert analysis | {"trigger_spans", "_couplings"} <= set(reached)
     simulator = {"shoot", "ground_velocity", "record", "coupling", "self_survey", "survey"}
     assert not simulator & set(reached), simulator & set(reached)
     for name, function in reached.items():
@@ -337,3 +338,63 @@ def test_the_recorders_causal_filter_is_the_stationxml_response(frequency_hz: fl
     onset = respond(1e-5 * wavelet(t - 0.5, 25.0), SENSOR)
     gain_25 = abs(SENSOR.counts_per_m_s(np.array([25.0]))[0])
     assert np.all(onset[t < 0.5] == 0.0) and np.abs(onset).max() > 0.3 * 1e-5 * gain_25
+
+
+def test_the_recorders_filter_is_scipys_to_the_bit():
+    """The response's digital filter (coefficients and the filtering of one record or many
+    at once) is what SciPy's bilinear_zpk, zpk2sos and sosfilt make of it, bit for bit,
+    over sensors drawn across their ranges."""
+    from scipy.signal import bilinear_zpk, sosfilt, zpk2sos
+
+    from action_templates.survey.waveforms import respond, response_section
+
+    def section(sensor: GeophoneSensor) -> np.ndarray:
+        return np.concatenate(response_section(sensor))[np.newaxis]
+
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        sensor = GeophoneSensor(
+            rng.uniform(1.0, 40.0),
+            rng.uniform(0.05, 0.95),
+            rng.uniform(1.0, 100.0),
+            float(rng.choice([100.0, 250.0, 500.0, 2000.0])),
+            rng.uniform(1e3, 1e6),
+        )
+        gain = sensor.sensitivity_v_m_s * sensor.digitizer_counts_per_v
+        gain *= sensor.normalization_factor()
+        sos = zpk2sos(*bilinear_zpk([0.0, 0.0], sensor.poles, gain, sensor.sample_rate_hz))
+        assert np.array_equal(section(sensor), sos)
+    velocity = rng.normal(0.0, 1e-5, (3, 700))
+    assert np.array_equal(respond(velocity, SENSOR), sosfilt(section(SENSOR), velocity))
+    assert np.array_equal(respond(velocity[1], SENSOR), sosfilt(section(SENSOR), velocity[1]))
+
+
+def test_the_trigger_is_obspys_to_the_bit():
+    """The picker's recursive STA/LTA and its trigger spans are ObsPy's recursive_sta_lta and
+    trigger_onset, bit for bit, on every record of a survey line (a record at a time or all
+    at once) and on noise with bursts that start, stop and run to the record's end."""
+    from obspy.signal.trigger import recursive_sta_lta, trigger_onset
+
+    from action_templates.survey.waveforms import TRIGGER_ON, sta_lta, trigger_spans
+
+    _, result = _line()
+    records = [counts.astype(float) for shot in result.records for counts in shot.values()]
+    rng = np.random.default_rng(2)
+    for k in range(20):
+        noise = rng.normal(0.0, 3.0, 650)
+        end = None if k % 3 == 0 else int(rng.integers(600, 650))  # to the end, or not
+        burst = slice(int(rng.integers(80, 600)), end)
+        noise[burst] *= rng.uniform(2.0, 40.0)
+        records.append(noise)
+    records.append(np.zeros(650))
+    data = np.array(records)
+    together = sta_lta(data, 10, 75)
+    spans = 0
+    for trace, ratio in zip(data, together, strict=True):
+        expected = recursive_sta_lta(trace, 10, 75)
+        assert np.array_equal(sta_lta(trace[np.newaxis], 10, 75)[0], expected, equal_nan=True)
+        assert np.array_equal(ratio, expected, equal_nan=True)
+        onsets = [tuple(int(i) for i in span) for span in trigger_onset(expected, TRIGGER_ON, 1.0)]
+        assert trigger_spans(expected, TRIGGER_ON, 1.0) == onsets
+        spans += len(onsets)
+    assert spans > len(records) // 2

@@ -34,7 +34,7 @@ from .waveforms import (
     ground_velocity,
     head_amplitude,
     peak_after,
-    pick,
+    pick_records,
     record,
     respond,
     wavelet,
@@ -127,17 +127,29 @@ def shoot(
     free of the thumper: a shot falls anywhere within a sample, its first sample
     ``pre_s`` to ``pre_s`` − Δ before it (the shot's time-stamp says where)."""
     settings = plan.settings
-    records, starts = [], []
+    velocities, starts = [], []
     for shot in plan.shots:
         start_s = -settings.pre_s + rng.uniform(0.0, 1.0 / sensor.sample_rate_hz)
         t = time_axis(settings, sensor, start_s)
-        shot_records = {}
-        for r in receivers:
-            couple = coupling(r.depth_m, r.spike_length_m, r.tilt_deg)
-            velocity = ground_velocity(math.dist(r.true_xy, shot), plan.truth, settings, couple, t)
-            shot_records[r.name] = record(velocity, sensor, settings.noise_m_s, rng)
-        records.append(shot_records)
+        clean = np.array(
+            [
+                ground_velocity(
+                    math.dist(r.true_xy, shot),
+                    plan.truth,
+                    settings,
+                    coupling(r.depth_m, r.spike_length_m, r.tilt_deg),
+                    t,
+                )
+                for r in receivers
+            ]
+        )
+        velocities.append(clean + rng.normal(0.0, settings.noise_m_s, clean.shape))
         starts.append(float(start_s))
+    counts = record(np.array(velocities), sensor)  # every shot's records at once
+    records = [
+        {r.name: trace for r, trace in zip(receivers, shot_counts, strict=True)}
+        for shot_counts in counts
+    ]
     return records, tuple(starts)
 
 
@@ -167,15 +179,17 @@ def analyse(
     ``settings`` gives the record's timing and the thumper's nominal
     wavelet and amplitude."""
     picks, peaks, missed = [], [], 0
-    for k, shot_records in enumerate(records):
-        for name, counts in shot_records.items():
-            found = pick(counts, sensor, settings)
-            if found is None:
-                missed += 1
-                continue
-            late = record_start_s[k] + settings.pre_s  # the picker counts from −pre_s
-            picks.append(Pick(k, name, found.time_s + late, found.sigma_s))
-            peaks.append(found.amplitude_counts)
+    keys = [(k, name) for k, shot_records in enumerate(records) for name in shot_records]
+    traces: NDArray[np.int32] = np.array(
+        [records[k][name] for k, name in keys] if keys else np.zeros((0, 1)), dtype=np.int32
+    )
+    for (k, name), found in zip(keys, pick_records(traces, sensor, settings), strict=True):
+        if found is None:
+            missed += 1
+            continue
+        late = record_start_s[k] + settings.pre_s  # the picker counts from −pre_s
+        picks.append(Pick(k, name, found.time_s + late, found.sigma_s))
+        peaks.append(found.amplitude_counts)
     fit = invert(picks, list(shots), prior) if picks else None
     couplings = _couplings(picks, peaks, fit, shots, record_start_s, sensor, settings)
     return Analysis(picks, missed, fit, couplings)
@@ -198,6 +212,7 @@ def _couplings(
     fs = sensor.sample_rate_hz
     layer = fit.layer
     ratios: dict[str, list[float]] = {n: [] for n in names}
+    models, onsets, used = [], [], []  # the noise-free records, filtered together below
     for p, peak, branch in zip(picks, peaks, fit.branches, strict=True):
         x = math.dist(fit.positions[p.receiver], shots[p.shot])
         if branch == DIRECT and fit.v1.value is not None:  # resolved
@@ -211,10 +226,15 @@ def _couplings(
             continue
         start_s = record_start_s[p.shot]
         t = time_axis(settings, sensor, start_s)
-        counts = respond(amplitude * wavelet(t - arrival_s, settings.wavelet_hz), sensor)
-        expected = peak_after(counts, round((arrival_s - start_s) * fs), sensor, settings)
+        models.append(amplitude * wavelet(t - arrival_s, settings.wavelet_hz))
+        onsets.append(round((arrival_s - start_s) * fs))
+        used.append((p.receiver, peak))
+    for counts, onset, (receiver, peak) in zip(
+        respond(np.array(models), sensor) if models else [], onsets, used, strict=True
+    ):
+        expected = peak_after(counts, onset, sensor, settings)
         if expected > 0:
-            ratios[p.receiver].append(peak / expected)
+            ratios[receiver].append(peak / expected)
     return {n: float(np.median(r)) if r else 0.0 for n, r in ratios.items()}
 
 

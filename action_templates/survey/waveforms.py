@@ -28,7 +28,9 @@ the geophone and digitiser response of StationXML (:class:`~.sensor.GeophoneSens
 causal digital filter, :func:`respond`) to integer counts, as a real recorder writes them.
 
 **Picking** uses ObsPy's recursive STA/LTA trigger (20 ms over 150 ms, on at
-:data:`TRIGGER_ON`) to find arrivals after the shot, and the AIC picker (Maeda 1985;
+:data:`TRIGGER_ON`; :func:`sta_lta` and :func:`trigger_spans`, ObsPy's arithmetic over all
+records at once, without importing ``obspy.signal`` and the SciPy and Matplotlib modules it
+loads) to find arrivals after the shot, and the AIC picker (Maeda 1985;
 :func:`akaike`, ObsPy's ``aic_simple`` with a variance floor) on the 30 ms before to 10 ms
 after a point of the trigger's span to split the record where its variance changes (a
 window that ends soon after, so that a strong later arrival — the direct wave behind a weak
@@ -148,27 +150,49 @@ def ground_velocity(
     return couple * velocity
 
 
+def response_section(sensor: GeophoneSensor) -> tuple[Vector, Vector]:
+    """Return the digital filter of the sensor and digitiser, its numerator b and
+    denominator a (a₀ = 1), one second-order section: the response's two zeros at 0 and two
+    poles mapped by the bilinear transform, as SciPy's ``bilinear_zpk`` and ``zpk2sos`` map
+    them (the same arithmetic, so the same coefficients to the bit; tested)."""
+    gain = sensor.sensitivity_v_m_s * sensor.digitizer_counts_per_v * sensor.normalization_factor()
+    fs2 = 2.0 * float(sensor.sample_rate_hz)
+    poles = np.array(sensor.poles, dtype=complex)
+    k = gain * float(np.real(np.prod(fs2 - np.zeros(2)) / np.prod(fs2 - poles)))
+    pole = ((fs2 + poles) / (fs2 - poles))[0]
+    a = np.array([1.0, -2.0 * pole.real, pole.real * pole.real + pole.imag * pole.imag])
+    return np.array([k, -2.0 * k, k]), a
+
+
 def respond(velocity_m_s: Vector, sensor: GeophoneSensor) -> Vector:
-    """Return the counts (not rounded) the sensor and digitiser make of a ground velocity.
+    """Return the counts (not rounded) the sensor and digitiser make of a ground velocity
+    (the last axis time: one record, or many at once).
 
     The response's poles and zeros (:class:`~.sensor.GeophoneSensor`) are mapped to a
-    digital filter by the bilinear transform and run forward in time, so that nothing
-    precedes an arrival (a product of spectra would be circular, and the response's step
-    at t = 0 would ring ahead of every onset); the transform's frequency warping,
-    tan(πf/fₛ)/(πf/fₛ) − 1, is 0.8 % at 25 Hz and 500 samples/s."""
-    from scipy.signal import bilinear_zpk, sosfilt, zpk2sos
+    digital filter by the bilinear transform (:func:`response_section`) and run forward in
+    time, so that nothing precedes an arrival (a product of spectra would be circular, and
+    the response's step at t = 0 would ring ahead of every onset); the transform's frequency
+    warping, tan(πf/fₛ)/(πf/fₛ) − 1, is 0.8 % at 25 Hz and 500 samples/s. The filter runs
+    in SciPy's ``sosfilt`` form (transposed direct form II, its operations in its order: the
+    same counts to the bit; tested), over all records a sample at a time."""
+    (b0, b1, b2), (_, a1, a2) = response_section(sensor)
+    x = np.asarray(velocity_m_s, dtype=float)
+    columns = np.ascontiguousarray(x.reshape(-1, x.shape[-1]).T)  # one row a sample
+    out = np.empty_like(columns)
+    z0 = np.zeros(columns.shape[1])
+    z1 = np.zeros(columns.shape[1])
+    for n, now in enumerate(columns):
+        y = b0 * now + z0
+        z0 = b1 * now - a1 * y + z1
+        z1 = b2 * now - a2 * y
+        out[n] = y
+    return out.T.reshape(x.shape)
 
-    gain = sensor.sensitivity_v_m_s * sensor.digitizer_counts_per_v * sensor.normalization_factor()
-    zeros, poles, k = bilinear_zpk([0.0, 0.0], sensor.poles, gain, sensor.sample_rate_hz)
-    return sosfilt(zpk2sos(zeros, poles, k), velocity_m_s)
 
-
-def record(
-    velocity_m_s: Vector, sensor: GeophoneSensor, noise_m_s: float, rng: np.random.Generator
-) -> NDArray[np.int32]:
-    """Return the counts a recorder writes for a ground velocity with noise added."""
-    noisy = velocity_m_s + rng.normal(0.0, noise_m_s, velocity_m_s.size)
-    return np.round(respond(noisy, sensor)).astype(np.int32)
+def record(velocity_m_s: Vector, sensor: GeophoneSensor) -> NDArray[np.int32]:
+    """Return the counts a recorder writes for a ground velocity, its noise in it (the last
+    axis time: one record, or many at once)."""
+    return np.round(respond(velocity_m_s, sensor)).astype(np.int32)
 
 
 @dataclass(frozen=True)
@@ -191,24 +215,86 @@ def peak_after(data: Vector, onset: int, sensor: GeophoneSensor, settings: ShotS
 def pick(
     counts: NDArray[np.int32], sensor: GeophoneSensor, settings: ShotSettings
 ) -> FirstArrival | None:
-    """Pick the first arrival in a record that starts ``pre_s`` before the shot (ObsPy's
-    STA/LTA and AIC pickers, module doc): the first onset that qualifies, stepping 10 ms
-    at a time through each trigger's span; None when none does."""
-    from obspy.signal.trigger import recursive_sta_lta, trigger_onset
+    """Pick the first arrival in a record that starts ``pre_s`` before the shot
+    (:func:`pick_records` of that one record)."""
+    return pick_records(np.asarray(counts)[np.newaxis], sensor, settings)[0]
 
+
+def pick_records(
+    counts: NDArray[np.int32], sensor: GeophoneSensor, settings: ShotSettings
+) -> list[FirstArrival | None]:
+    """Pick the first arrival in each record (a row of ``counts``, each starting ``pre_s``
+    before its shot) by ObsPy's STA/LTA and AIC pickers (module doc): the first onset that
+    qualifies, stepping 10 ms at a time through each trigger's span; None for a record
+    where none does."""
     fs = sensor.sample_rate_hz
     shot = int(settings.pre_s * fs)
-    data = counts.astype(float) - float(np.mean(counts[:shot]))
-    ratio = recursive_sta_lta(data, max(3, int(STA_S * fs)), max(10, int(LTA_S * fs)))
-    ratio[:shot] = 0.0  # nothing arrives before the shot; the LTA is still filling there
-    noise = math.sqrt(float(np.var(data[:shot])) + ROUNDING_VARIANCE)
+    data = counts.astype(float) - np.mean(counts[:, :shot], axis=1, keepdims=True)
+    ratios = sta_lta(data, max(3, int(STA_S * fs)), max(10, int(LTA_S * fs)))
+    ratios[:, :shot] = 0.0  # nothing arrives before the shot; the LTA is still filling there
     step = max(1, int(0.01 * fs))
-    for on, off in trigger_onset(ratio, TRIGGER_ON, 1.0):
-        for trigger in range(int(on), int(off) + 1, step):  # on through the trigger's span
+    found: list[FirstArrival | None] = []
+    for trace, ratio in zip(data, ratios, strict=True):
+        noise = math.sqrt(float(np.var(trace[:shot])) + ROUNDING_VARIANCE)
+        found.append(_first_onset(trace, ratio, noise, step, sensor, settings))
+    return found
+
+
+def _first_onset(
+    data: Vector,
+    ratio: Vector,
+    noise: float,
+    step: int,
+    sensor: GeophoneSensor,
+    settings: ShotSettings,
+) -> FirstArrival | None:
+    """Return the first onset (:func:`_onset`) that qualifies, stepping ``step`` samples at
+    a time through each span of the STA/LTA ``ratio``'s triggers; None when none does."""
+    for on, off in trigger_spans(ratio, TRIGGER_ON, 1.0):
+        for trigger in range(on, off + 1, step):  # on through the trigger's span
             found = _onset(data, trigger, noise, sensor, settings)
             if found is not None:
                 return found
     return None
+
+
+def sta_lta(data: Vector, nsta: int, nlta: int) -> Vector:
+    """Return the recursive STA/LTA of each row of ``data`` over ``nsta`` and ``nlta``
+    samples, zero over the first ``nlta`` (Withers et al. 1998): ObsPy's
+    ``recursive_sta_lta``, in its C code's operations and order (the same ratios to the bit;
+    tested), over all rows a sample at a time."""
+    csta, clta = 1.0 / nsta, 1.0 / nlta
+    columns = np.ascontiguousarray(data.T)  # one row a sample
+    ratio = np.empty_like(columns)
+    sta = np.zeros(columns.shape[1])
+    lta = np.zeros(columns.shape[1])
+    with np.errstate(invalid="ignore", divide="ignore"):  # 0/0 while the LTA is empty
+        for i in range(1, columns.shape[0]):
+            square = columns[i] * columns[i]
+            sta = csta * square + (1 - csta) * sta
+            lta = clta * square + (1 - clta) * lta
+            ratio[i] = sta / lta
+    if nlta < columns.shape[0]:
+        ratio[:nlta] = 0.0
+    return ratio.T
+
+
+def trigger_spans(ratio: Vector, on: float, off: float) -> list[tuple[int, int]]:
+    """Return the trigger's spans over a characteristic function ``ratio``, as ObsPy's
+    ``trigger_onset`` finds them (tested): each run of samples at or above ``off`` that
+    reaches ``on`` gives (its first sample at or above ``on``, its last sample)."""
+    above = np.flatnonzero(ratio >= off)
+    if not np.any(ratio >= on):
+        return []
+    breaks = np.flatnonzero(np.diff(above) > 1)
+    firsts = np.concatenate(([0], breaks + 1))
+    lasts = np.concatenate((breaks, [above.size - 1]))
+    spans = []
+    for first, last in zip(above[firsts], above[lasts], strict=True):
+        triggered = np.flatnonzero(ratio[first : last + 1] >= on)
+        if triggered.size:
+            spans.append((int(first + triggered[0]), int(last)))
+    return spans
 
 
 def akaike(segment: Vector) -> Vector:
