@@ -154,7 +154,8 @@ def test_the_shot_table_in_report_json_and_csv(surveyed):
 
 def test_the_record_section_is_drawn_from_the_gathers(surveyed, tmp_path: Path):
     """Every trace at its distance from its shot, the picks on them, and the fitted
-    branches: the figure holds one line a trace and its picks, written as PNG."""
+    branches: the figure holds a line a trace and a tick a pick (two collections), the
+    branches and t = 0 as lines, written as PNG."""
     _, result, gathers, *_ = surveyed
     fit = result.fit
     figure = plot_record_section(gathers, fit.layer, "record section", fit.v1.value)
@@ -163,7 +164,9 @@ def test_the_record_section_is_drawn_from_the_gathers(surveyed, tmp_path: Path):
     picks = sum(t.pick_s is not None for g in gathers for t in g.traces)
     assert picks == len(result.picks) > 0
     branches = 2 if fit.layer is not None else 1  # the head wave's only where it is resolved
-    assert len(ax.lines) == traces + picks + branches + 1  # traces, ticks, branches, t = 0
+    lines, ticks = (len(c.get_segments()) for c in ax.collections)
+    assert (lines, ticks) == (traces, picks)
+    assert len(ax.lines) == branches + 1  # the branches, t = 0
     direct = ax.lines[-branches - 1]
     assert direct.get_linestyle() == "--"
     x, t = direct.get_data()

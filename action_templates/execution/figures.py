@@ -13,6 +13,7 @@ from matplotlib import colormaps
 from matplotlib.axes import Axes
 from matplotlib.backend_bases import RendererBase
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Ellipse
@@ -283,7 +284,7 @@ def plot_record_section(
     width = max(0.45 * float(np.median(gaps)) if gaps.size else 0.05 * span, 0.005 * span)
     names = sorted({t.station for _, t, _ in traces})
     color = {name: colormaps["tab10"](i % 10) for i, name in enumerate(names)}
-    end_s, picked = 0.0, []
+    end_s, picked, lines, colors, ticks = 0.0, [], [], [], []
     for distance, trace, gather in traces:
         data = trace.counts.astype(float)
         before = max(1, round(gather.pre_s / gather.interval_s))
@@ -291,10 +292,14 @@ def plot_record_section(
         peak = max(float(np.abs(data).max()), 1e-30)
         t = np.arange(data.size) * gather.interval_s - gather.pre_s
         end_s = max(end_s, float(t[-1]))
-        ax.plot(distance + width * data / peak, t, color=color[trace.station], lw=0.6)
+        lines.append(np.column_stack([distance + width * data / peak, t]))
+        colors.append(color[trace.station])
         if trace.pick_s is not None:
             picked.append(trace.pick_s)
-            ax.plot([distance - width, distance + width], [trace.pick_s] * 2, "k-", lw=1.4)
+            ticks.append([(distance - width, trace.pick_s), (distance + width, trace.pick_s)])
+    # One collection each for the traces and the picks (one artist, not one per trace).
+    ax.add_collection(LineCollection(lines, colors=colors, linewidths=0.6), autolim=False)
+    ax.add_collection(LineCollection(ticks, colors="k", linewidths=1.4), autolim=False)
     handles = [Line2D([], [], color=color[n], lw=1.2, label=n) for n in names]
     handles.append(Line2D([], [], color="k", lw=1.4, label="first-arrival pick"))
     x = np.linspace(0.0, 1.05 * span, 400)
