@@ -398,3 +398,16 @@ def test_the_trigger_is_obspys_to_the_bit():
         assert trigger_spans(expected, TRIGGER_ON, 1.0) == onsets
         spans += len(onsets)
     assert spans > len(records) // 2
+
+
+def test_a_survey_without_shots_or_receivers_records_and_picks_nothing():
+    """No shots: no records, no picks, no fit, the receivers' coupling 0; no receivers:
+    one empty record set a shot, all filtered and picked at once without an error."""
+    receivers, _ = _line()
+    empty = self_survey(SurveyPlan(APOLLO, ()), receivers, SENSOR, np.random.default_rng(1))
+    assert empty.records == [] and empty.picks == [] and empty.fit is None
+    assert empty.coupling == dict.fromkeys((r.name for r in receivers), 0.0)
+    nobody = self_survey(
+        SurveyPlan(APOLLO, ((0.0, 0.0), (5.0, 0.0))), [], SENSOR, np.random.default_rng(1)
+    )
+    assert nobody.records == [{}, {}] and nobody.picks == [] and nobody.missed == 0

@@ -177,6 +177,8 @@ def respond(velocity_m_s: Vector, sensor: GeophoneSensor) -> Vector:
     same counts to the bit; tested), over all records a sample at a time."""
     (b0, b1, b2), (_, a1, a2) = response_section(sensor)
     x = np.asarray(velocity_m_s, dtype=float)
+    if x.size == 0:  # no records, or records of no samples
+        return np.zeros_like(x)
     columns = np.ascontiguousarray(x.reshape(-1, x.shape[-1]).T)  # one row a sample
     out = np.empty_like(columns)
     z0 = np.zeros(columns.shape[1])
