@@ -191,7 +191,8 @@ def chain_terms_into(
     _, _, at_position, at_orientation, at_twist, at_bias, at_jacobian, at_mass, size = state_layout(
         n
     )
-    packed[: 2 * n] = joints
+    for k in range(2 * n):  # an element loop: a slice assignment compiles numba's message
+        packed[k] = joints[k]
     # The working arrays (world frame), each allocated in its shape (20 ns; a reshaped view
     # of one block costs 30 ns): link rotations, origins, axes, centres of mass, inertias,
     # angular velocities and accelerations, joint accelerations.
@@ -317,4 +318,6 @@ def chain_terms_into(
 
     for r in range(3):
         packed[at_position + r] = point[r] - offset[r]
-    packed[at_orientation:at_twist] = matrix_to_quat(rotations[last])
+    quaternion = matrix_to_quat(rotations[last])
+    for r in range(4):
+        packed[at_orientation + r] = quaternion[r]

@@ -15,6 +15,8 @@ Compiled with numba (cached on disk) for the 1 kHz loop; callable from Python al
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 from numpy.typing import NDArray
@@ -22,10 +24,12 @@ from numpy.typing import NDArray
 from .small_linalg import (
     cholesky,
     cholesky_solve,
+    copy_into,
     lower_inverse,
     product,
     symmetric_eigen,
     symmetric_product,
+    transposed,
 )
 
 Vector = NDArray[np.float64]
@@ -39,9 +43,9 @@ REDESIGN_RAD = 1e-3
 
 
 class TaskInertia:
-    """Λ, M⁻¹ Jᵀ, the damping D and its modes, of the joint angles they were computed at
-    (NaN: not yet), in one array the compiled controllers refresh in place
-    (:func:`design_parts`)."""
+    """Λ, M⁻¹ Jᵀ, the damping D and its modes, Λ's factor F and F⁻¹, of the joint angles
+    they were computed at (NaN: not yet), in one array the compiled controllers refresh in
+    place (:func:`design_parts`)."""
 
     def __init__(self, dof: int) -> None:
         self.dof = dof
@@ -50,7 +54,7 @@ class TaskInertia:
 
     def reset(self) -> None:
         """Forget the design: the next step computes it afresh."""
-        design_q, _, _, _, modes = design_parts(self.workspace, self.dof)
+        design_q, _, _, _, modes, _, _ = design_parts(self.workspace, self.dof)
         design_q[:] = np.nan
         modes[:] = np.eye(TASK)
 
@@ -62,23 +66,29 @@ TASK = 6
 @numba.njit(cache=True, error_model="numpy")
 def design_size(dof: int) -> int:
     """Return the length of a :class:`TaskInertia` workspace for ``dof`` joints."""
-    return dof + dof * TASK + 3 * TASK * TASK
+    return dof + dof * TASK + 5 * TASK * TASK
 
 
 @numba.njit(cache=True, error_model="numpy")
-def design_parts(workspace: Vector, dof: int) -> tuple[Vector, Vector, Vector, Vector, Vector]:
+def design_parts(
+    workspace: Vector, dof: int
+) -> tuple[Vector, Vector, Vector, Vector, Vector, Vector, Vector]:
     """Return views of a design workspace: joint angles of the design, M⁻¹ Jᵀ (n × 6), Λ,
-    D and D's modes (6 × 6 each)."""
+    D, D's modes, Λ's factor F and F⁻¹ (6 × 6 each; :func:`operational_inertia`)."""
     mobility = dof
     inertia = mobility + dof * TASK
     damping = inertia + TASK * TASK
     modes = damping + TASK * TASK
+    factor = modes + TASK * TASK
+    factor_inverse = factor + TASK * TASK
     return (
         workspace[:mobility],
         workspace[mobility:inertia].reshape(dof, TASK),
         workspace[inertia:damping].reshape(TASK, TASK),
         workspace[damping:modes].reshape(TASK, TASK),
-        workspace[modes : modes + TASK * TASK].reshape(TASK, TASK),
+        workspace[modes:factor].reshape(TASK, TASK),
+        workspace[factor:factor_inverse].reshape(TASK, TASK),
+        workspace[factor_inverse : factor_inverse + TASK * TASK].reshape(TASK, TASK),
     )
 
 
@@ -93,20 +103,26 @@ def needs_redesign(q: Vector, design_q: Vector) -> bool:
 
 @numba.njit(cache=True, error_model="numpy")
 def operational_inertia(
-    jacobian: Vector, mass_matrix: Vector
-) -> tuple[Vector, Vector, Vector, Vector, bool]:
-    """Return M⁻¹ Jᵀ, Λ, a factor F with Λ = F Fᵀ and F⁻¹, and whether the arm is regular.
+    jacobian: Vector,
+    mass_matrix: Vector,
+    mobility_t: Vector,
+    inertia: Vector,
+    factor: Vector,
+    factor_inverse: Vector,
+) -> bool:
+    """Write M⁻¹ Jᵀ, Λ and a factor F with Λ = F Fᵀ and F⁻¹ into the arrays given; return
+    whether the arm is regular.
 
     Near a singularity (the mobility's Cholesky fails, or its squared smallest pivot falls
-    below ``SINGULAR_RCOND`` × its largest diagonal entry) Λ is the mobility's
-    pseudo-inverse and F is not formed (zeros).
+    below ``SINGULAR_RCOND`` × its largest diagonal entry) ``inertia`` receives the mobility
+    J M⁻¹ Jᵀ itself (:func:`singular_inertia` pseudo-inverts it in place) and F, F⁻¹ are
+    left alone.
     """
     n, dof = jacobian.shape
-    factor = np.empty((dof, dof))
-    if not cholesky(mass_matrix, factor):
+    joint_factor = np.empty((dof, dof))
+    if not cholesky(mass_matrix, joint_factor):
         raise ValueError("the joint-space inertia is not positive definite")
-    mobility_t = np.empty((dof, n))
-    cholesky_solve(factor, jacobian.T, mobility_t)
+    cholesky_solve(joint_factor, transposed(jacobian), mobility_t)
     mobility = symmetric_product(jacobian, mobility_t)  # J M⁻¹ Jᵀ
     root = np.empty((n, n))
     regular = cholesky(mobility, root)
@@ -117,12 +133,23 @@ def operational_inertia(
             largest = max(largest, mobility[i, i])
         regular = smallest >= SINGULAR_RCOND * largest
     if not regular:
-        inertia = np.ascontiguousarray(np.linalg.pinv(mobility, SINGULAR_RCOND))
-        return mobility_t, inertia, np.zeros((n, n)), np.zeros((n, n)), False
+        copy_into(mobility, inertia)
+        return False
     inverse = np.empty((n, n))
     lower_inverse(root, inverse)
-    inertia = symmetric_product(inverse.T, inverse)  # L⁻ᵀ L⁻¹
-    return mobility_t, inertia, inverse.T, root.T, True
+    factor_t = transposed(inverse)  # F = L⁻ᵀ
+    copy_into(symmetric_product(factor_t, inverse), inertia)  # L⁻ᵀ L⁻¹
+    copy_into(factor_t, factor)
+    copy_into(transposed(root), factor_inverse)  # F⁻¹ = Lᵀ
+    return True
+
+
+@numba.njit(cache=True, error_model="numpy")
+def singular_inertia(inertia: Vector) -> None:
+    """Turn the mobility that :func:`operational_inertia` leaves in ``inertia`` at a
+    singularity into Λ, its pseudo-inverse (singular values under ``SINGULAR_RCOND`` × the
+    largest dropped)."""
+    copy_into(np.linalg.pinv(inertia, SINGULAR_RCOND), inertia)
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -133,40 +160,55 @@ def refresh_task_inertia(
     design_q: Vector,
     mobility_t: Vector,
     inertia: Vector,
-) -> tuple[bool, Vector, Vector, bool]:
-    """Recompute M⁻¹ Jᵀ and Λ into a design's views (:func:`design_parts`) from the arm's
-    q, J and M when :func:`needs_redesign` says so, and remember the joint angles; return
-    whether it did, Λ's factor F and F⁻¹ (:func:`operational_inertia`), and whether the arm
-    is regular."""
+    factor: Vector,
+    factor_inverse: Vector,
+) -> tuple[bool, bool]:
+    """Recompute M⁻¹ Jᵀ, Λ, F and F⁻¹ into a design's views (:func:`design_parts`,
+    :func:`operational_inertia`) from the arm's q, J and M when :func:`needs_redesign` says
+    so, and remember the joint angles; return whether it did and whether the arm is
+    regular."""
     if not needs_redesign(q, design_q):
-        nothing = mass_matrix[:0, :0]  # a view: no allocation on the steps that reuse it
-        return False, nothing, nothing, True
-    fresh_mobility_t, fresh_inertia, factor, factor_inverse, regular = operational_inertia(
-        jacobian, mass_matrix
+        return False, True
+    regular = operational_inertia(
+        jacobian, mass_matrix, mobility_t, inertia, factor, factor_inverse
     )
-    mobility_t[:] = fresh_mobility_t
-    inertia[:] = fresh_inertia
-    design_q[:] = q
-    return True, factor, factor_inverse, regular
+    for k in range(q.size):
+        design_q[k] = q[k]
+    return True, regular
 
 
 @numba.njit(cache=True, error_model="numpy")
 def cartesian_inertia(jacobian: Vector, mass_matrix: Vector) -> Vector:
     """Return Λ = (J M⁻¹ Jᵀ)⁻¹, pseudo-inverted near singularities."""
-    return operational_inertia(jacobian, mass_matrix)[1]
+    n, dof = jacobian.shape
+    inertia = np.empty((n, n))
+    parts = np.empty((dof, n)), np.empty((n, n)), np.empty((n, n))
+    if not operational_inertia(jacobian, mass_matrix, parts[0], inertia, parts[1], parts[2]):
+        singular_inertia(inertia)
+    return inertia
 
 
 @numba.njit(cache=True, error_model="numpy")
 def damping_from_factor(
-    stiffness: Vector, factor: Vector, factor_inverse: Vector, ratio: float, modes: Vector
-) -> Vector:
-    """Return D for Λ = F Fᵀ (module doc); ``modes`` (orthogonal, n × n) is a warm start for
-    the eigenvectors U and leaves holding them."""
-    reduced = symmetric_product(factor_inverse, product(stiffness, factor_inverse.T))
+    stiffness: Vector,
+    factor: Vector,
+    factor_inverse: Vector,
+    ratio: float,
+    modes: Vector,
+    damping: Vector,
+) -> None:
+    """Write D for Λ = F Fᵀ (module doc) into ``damping``; ``modes`` (orthogonal, n × n) is
+    a warm start for the eigenvectors U and leaves holding them."""
+    reduced = symmetric_product(factor_inverse, product(stiffness, transposed(factor_inverse)))
     eigenvalues = symmetric_eigen(reduced, modes)  # F⁻¹ K F⁻ᵀ = U diag(λ) Uᵀ
     shape = product(factor, modes)  # F U
-    gains = 2.0 * ratio * np.sqrt(np.maximum(eigenvalues, 0.0))
-    return symmetric_product(shape * gains, shape.T)  # F U diag(2ξ√λ) Uᵀ Fᵀ
+    n = eigenvalues.size
+    scaled = np.empty((n, n))  # F U diag(2ξ√λ)
+    for j in range(n):
+        gain = 2.0 * ratio * math.sqrt(0.0 if eigenvalues[j] < 0.0 else eigenvalues[j])
+        for i in range(n):
+            scaled[i, j] = shape[i, j] * gain
+    copy_into(symmetric_product(scaled, transposed(shape)), damping)  # … Uᵀ Fᵀ
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -178,4 +220,6 @@ def double_diagonal_damping(stiffness: Vector, inertia: Vector, damping_ratio: f
         raise ValueError("the Cartesian inertia is not positive definite")
     inverse = np.empty((n, n))
     lower_inverse(factor, inverse)
-    return damping_from_factor(stiffness, factor, inverse, damping_ratio, np.eye(n))
+    damping = np.empty((n, n))
+    damping_from_factor(stiffness, factor, inverse, damping_ratio, np.eye(n), damping)
+    return damping

@@ -79,14 +79,15 @@ def task_torque(
     posture: Vector,
     nullspace_stiffness: float,
     nullspace_damping: float,
-) -> Vector:
-    """Return τ = Jᵀ f + Nᵀ (k (q₀ − q) − d q̇) + τ_bias for a task wrench f (N, N·m), with
-    the dynamically consistent projector N = I − J̄ J, J̄ = M⁻¹ Jᵀ Λ: Nᵀ h = h − Jᵀ Λ
-    (M⁻¹ Jᵀ)ᵀ h; the arm's parts from :func:`~.state.unpack`, Λ and M⁻¹ Jᵀ from
-    :func:`~.damping.design_parts`."""
+    torque: Vector,
+) -> None:
+    """Write τ = Jᵀ f + Nᵀ (k (q₀ − q) − d q̇) + τ_bias (N·m) into ``torque`` for a task
+    wrench f (N, N·m), with the dynamically consistent projector N = I − J̄ J,
+    J̄ = M⁻¹ Jᵀ Λ: Nᵀ h = h − Jᵀ Λ (M⁻¹ Jᵀ)ᵀ h; the arm's parts from
+    :func:`~.state.unpack`, Λ and M⁻¹ Jᵀ from :func:`~.damping.design_parts`."""
     dof = posture.size
     n = jacobian.shape[0]
-    torque = np.empty(dof)  # h, then + τ_bias + Jᵀ (f − Λ (M⁻¹ Jᵀ)ᵀ h)
+    # torque: h, then + τ_bias + Jᵀ (f − Λ (M⁻¹ Jᵀ)ᵀ h)
     for k in range(dof):
         torque[k] = nullspace_stiffness * (posture[k] - q[k]) - nullspace_damping * dq[k]
     seen = np.zeros(n)  # (M⁻¹ Jᵀ)ᵀ h
@@ -102,7 +103,6 @@ def task_torque(
         torque[k] += bias_torque[k]
         for i in range(n):
             torque[k] += jacobian[i, k] * net[i]
-    return torque
 
 
 #: Where the impedance kernel's settings start in its one array (:func:`impedance_settings`):
@@ -150,7 +150,9 @@ def impedance_torque(
     law_force_n = settings[POSTURE + dof + samples :]
     surface_z, feed_scale = settings[SURFACE_Z], settings[FEED_SCALE]
     q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
-    design_q, mobility_t, inertia, damping, modes = design_parts(design, dof)
+    design_q, mobility_t, inertia, damping, modes, factor, factor_inverse = design_parts(
+        design, dof
+    )
     stiffness, damping_ratio = gains[:6], gains[6]
     nullspace_stiffness, nullspace_damping = gains[7], gains[8]
     turn = orientation_error(orientation, target_orientation)
@@ -160,15 +162,16 @@ def impedance_torque(
         error = position[i] - target_position[i] if i < 3 else turn[i - 3]
         spring[i] = -stiffness[i] * error
         velocity_error[i] = twist[i] - target_velocity[i] if i < 3 else twist[i]
-    redesigned, factor, factor_inverse, regular = refresh_task_inertia(
-        q, jacobian, mass_matrix, design_q, mobility_t, inertia
+    redesigned, regular = refresh_task_inertia(
+        q, jacobian, mass_matrix, design_q, mobility_t, inertia, factor, factor_inverse
     )
     if redesigned:
         if not regular:
             raise ValueError("the arm is at a kinematic singularity: no Cartesian damping")
-        damping[:] = damping_from_factor(
-            np.diag(stiffness), factor, factor_inverse, damping_ratio, modes
-        )
+        stiffness_matrix = np.zeros((6, 6))  # K_x
+        for i in range(6):
+            stiffness_matrix[i, i] = stiffness[i]
+        damping_from_factor(stiffness_matrix, factor, factor_inverse, damping_ratio, modes, damping)
     wrench = spring.copy()  # − D (ẋ − ẋ_d) + Λ ẍ_d, and the feed-forward
     for i in range(6):
         for j in range(6):
@@ -177,7 +180,7 @@ def impedance_torque(
             wrench[i] += inertia[i, j] * target_acceleration[j]
     feed_z = feed_forward_z(target_position[2], surface_z, feed_scale, law_depth_m, law_force_n)
     wrench[2] += feed_z
-    torque = task_torque(
+    task_torque(
         q,
         dq,
         bias_torque,
@@ -188,8 +191,8 @@ def impedance_torque(
         posture,
         nullspace_stiffness,
         nullspace_damping,
+        torque_out,
     )
-    torque_out[:] = torque
     return spring[2], feed_z
 
 

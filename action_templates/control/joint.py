@@ -53,7 +53,9 @@ def path_torque(
 ) -> None:
     """Write :func:`computed_torque` towards q_d = q₀ + s Δ, q̇_d = ṡ Δ, q̈_d = s̈ Δ into
     ``torque_out`` (an array passed in: a returned one costs numba a Python call to box)."""
-    torque_out[:] = computed_torque(state, start + s * delta, ds * delta, dds * delta, bandwidth)
+    torque = computed_torque(state, start + s * delta, ds * delta, dds * delta, bandwidth)
+    for k in range(torque.size):  # an element loop: a slice assignment compiles numba's message
+        torque_out[k] = torque[k]
 
 
 @numba.njit(cache=True, error_model="numpy")

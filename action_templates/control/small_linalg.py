@@ -5,6 +5,10 @@ NumPy, SciPy or numba's LAPACK bindings each call costs one to thirty microsecon
 overhead (argument checks, copies, workspace queries) for a few hundred flops of work; these
 loops do the same arithmetic in place in well under a microsecond. They are compiled with
 numba (cached on disk) and the tests hold them to NumPy's results.
+
+Every matrix they take and make is C-contiguous (a transpose is :func:`transposed`, a copy):
+numba compiles a function once for each layout it is handed, and a first run compiles them
+all.
 """
 
 from __future__ import annotations
@@ -16,6 +20,27 @@ import numpy as np
 from numpy.typing import NDArray
 
 Vector = NDArray[np.float64]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def transposed(matrix: Vector) -> Vector:
+    """Return matrixᵀ as a new C-contiguous array (``matrix.T`` is a view in another layout)."""
+    rows, columns = matrix.shape
+    out = np.empty((columns, rows))
+    for i in range(rows):
+        for j in range(columns):
+            out[j, i] = matrix[i, j]
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def copy_into(source: Vector, target: Vector) -> None:
+    """Write a matrix into another of its shape, element by element (``target[:] = source``
+    compiles numba's shape-mismatch message, with its string formatting, into the kernel)."""
+    rows, columns = source.shape
+    for i in range(rows):
+        for j in range(columns):
+            target[i, j] = source[i, j]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -110,7 +135,7 @@ def symmetric_eigen(matrix: Vector, vectors: Vector) -> Vector:
     Vᵀ A V already nearly diagonal — and leaves with A = V diag(λ) Vᵀ to rounding.
     """
     n = matrix.shape[0]
-    work = symmetric_product(vectors.T, product(matrix, vectors))  # Vᵀ A V
+    work = symmetric_product(transposed(vectors), product(matrix, vectors))  # Vᵀ A V
     scale = 0.0
     for i in range(n):
         for j in range(n):

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .damping import TaskInertia, design_parts, refresh_task_inertia
+from .damping import TaskInertia, design_parts, refresh_task_inertia, singular_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
 from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
@@ -98,7 +98,7 @@ def state_space_torque(
     :class:`~.damping.TaskInertia` workspace)."""
     dof = posture.size
     q, dq, position, orientation, twist, bias_torque, jacobian, mass_matrix = unpack(state, dof)
-    design_q, mobility_t, inertia, _, _ = design_parts(design, dof)
+    design_q, mobility_t, inertia, _, _, factor, factor_inverse = design_parts(design, dof)
     w = bandwidth
     turn = orientation_error(orientation, target_orientation)
     acceleration = np.empty(6)
@@ -108,12 +108,16 @@ def state_space_torque(
         acceleration[i] = 3 * w * w * error + w**3 * integral[i] - 3 * w * twist[i]
         if i < 3:
             acceleration[i] += target_acceleration[i] + 3 * w * target_velocity[i]
-    refresh_task_inertia(q, jacobian, mass_matrix, design_q, mobility_t, inertia)
+    redesigned, regular = refresh_task_inertia(
+        q, jacobian, mass_matrix, design_q, mobility_t, inertia, factor, factor_inverse
+    )
+    if redesigned and not regular:  # Λ: the mobility's pseudo-inverse
+        singular_inertia(inertia)
     wrench = np.zeros(6)
     for i in range(6):
         for j in range(6):
             wrench[i] += inertia[i, j] * acceleration[j]
-    torque = task_torque(
+    task_torque(
         q,
         dq,
         bias_torque,
@@ -124,6 +128,6 @@ def state_space_torque(
         posture,
         nullspace_stiffness,
         nullspace_damping,
+        torque_out,
     )
-    torque_out[:] = torque
     return wrench[2]

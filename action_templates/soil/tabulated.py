@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numba
@@ -20,7 +21,29 @@ def sampled_force(depth_m: float, depth_grid_m: Vector, force_n: Vector) -> floa
     between samples, constant past the last), compiled: the 1 kHz loop reads it."""
     if depth_m <= 0.0:
         return 0.0
-    return np.interp(depth_m, depth_grid_m, force_n)
+    # np.interp's arithmetic for one point, written out (numba's np.interp compiles for
+    # seconds: its array forms and messages).
+    last = depth_grid_m.size - 1
+    if math.isnan(depth_m) or depth_m < depth_grid_m[0]:
+        return depth_m if math.isnan(depth_m) else force_n[0]
+    if depth_m >= depth_grid_m[last]:
+        return force_n[last]
+    low, high = 0, last  # grid[low] ≤ depth < grid[high]
+    while high - low > 1:
+        middle = (low + high) // 2
+        if depth_grid_m[middle] <= depth_m:
+            low = middle
+        else:
+            high = middle
+    if depth_grid_m[low] == depth_m:
+        return force_n[low]
+    slope = (force_n[high] - force_n[low]) / (depth_grid_m[high] - depth_grid_m[low])
+    value = slope * (depth_m - depth_grid_m[low]) + force_n[low]
+    if math.isnan(value):  # as np.interp: from the other end, then the flat value
+        value = slope * (depth_m - depth_grid_m[high]) + force_n[high]
+        if math.isnan(value) and force_n[low] == force_n[high]:
+            value = force_n[low]
+    return value
 
 
 @dataclass(frozen=True)
