@@ -291,6 +291,9 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     """Plan, deploy, report (the deployment service does it, writing what the run reached
     if a bug or a signal stops it); exit 0 when every station is good, else 1."""
     layout = layout_of(args)
+    from ..control.ahead import compile_ahead  # here: the other commands compile nothing ahead
+
+    compile_ahead(layout.controller)  # a first run: its step kernel, beside the planning
     registry = load_registry(args.templates, args.models)
     out = args.out or Path("out") / plain_name(layout.name, layout.path, "name")
     deployment = Deployment(

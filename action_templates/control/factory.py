@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..soil.tabulated import TabulatedForce
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward
-from .impedance import ImpedanceController, ImpedanceGains
+from .impedance import STEP_KERNEL, ImpedanceController, ImpedanceGains
 from .registry import Controller, ControllerError, ControllerInputs, ControllerKind, controller_kind
 from .state import Vector
 from .state_space import StateSpaceController
@@ -49,9 +49,9 @@ def _impedance_aff(inputs: ControllerInputs) -> ImpedanceController:
 
 
 STATE_SPACE = ControllerKind(_state_space, takes_stiffness=False)
-IMPEDANCE = ControllerKind(_impedance)
-IMPEDANCE_FF = ControllerKind(_impedance_ff, takes_soil_law=True)
-IMPEDANCE_AFF = ControllerKind(_impedance_aff, takes_soil_law=True)
+IMPEDANCE = ControllerKind(_impedance, kernel=STEP_KERNEL)
+IMPEDANCE_FF = ControllerKind(_impedance_ff, takes_soil_law=True, kernel=STEP_KERNEL)
+IMPEDANCE_AFF = ControllerKind(_impedance_aff, takes_soil_law=True, kernel=STEP_KERNEL)
 
 
 def make_controller(

@@ -31,6 +31,7 @@ import numba
 import numpy as np
 
 from ..soil.tabulated import TabulatedForce
+from .ahead import StepKernel, ready
 from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward, feed_forward_z
 from .geometry import orientation_error
@@ -196,6 +197,11 @@ def impedance_torque(
     return spring[2], feed_z
 
 
+#: The kernel and the argument types :meth:`ImpedanceController.command` passes: eight
+#: C-contiguous float arrays.
+STEP_KERNEL = StepKernel(impedance_torque, (numba.types.float64[::1],) * 8)
+
+
 @dataclass
 class ImpedanceController:
     """Eq. 1 in 6-DoF; with ``feed_forward`` set, the paper's impedance_ff."""
@@ -207,6 +213,7 @@ class ImpedanceController:
     _design: TaskInertia = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        ready()  # the kernel, if a second process compiles it (a first run)
         self._design = TaskInertia(len(self.posture))
         feed = self.feed_forward
         # Without a feed-forward the kernel takes θ = 0 and a law it never reads.

@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Protocol
 
 if TYPE_CHECKING:  # the kernels import numba: listing names must not
     from ..soil.tabulated import TabulatedForce
+    from .ahead import StepKernel
     from .impedance import ImpedanceGains
     from .state import CartesianTarget, ControlOutput, RobotState, Vector
 
@@ -86,12 +87,15 @@ class ControllerKind:
 
     ``takes_soil_law``: it needs the soil's force law for a feed-forward (the experiment and
     a deployment hand it one); ``takes_stiffness``: the impedance stiffness ``gains`` set
-    acts on it (a stiffness sweep runs it once per K_z; else once).
+    acts on it (a stiffness sweep runs it once per K_z; else once); ``kernel``: its compiled
+    step kernel, which a first deployment compiles in a second process while it plans
+    (:func:`~.ahead.compile_ahead`; None: none compiled ahead).
     """
 
     build: Callable[[ControllerInputs], Controller]
     takes_soil_law: bool = False
     takes_stiffness: bool = True
+    kernel: StepKernel | None = None
 
 
 class ControllerError(ValueError):
