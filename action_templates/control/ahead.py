@@ -72,11 +72,12 @@ def compile_ahead(controller: str | None) -> None:
     step = controller_kind(controller).kernel
     if step is None:
         return
-    import numba
+    import numba  # noqa: F401 (its settings below: plain attributes, untyped)
 
-    if numba.config.DISABLE_JIT or step.cached():
+    config: Any = sys.modules["numba.core.config"]
+    if config.DISABLE_JIT or step.cached():
         return
-    cache = Path(numba.config.CACHE_DIR)
+    cache = Path(config.CACHE_DIR)
     folder = Path(tempfile.mkdtemp(prefix=f"{cache.name}.ahead-", dir=cache.parent))
     env = {**os.environ, "NUMBA_CACHE_DIR": str(folder / cache.name)}
     try:

@@ -149,7 +149,7 @@ def singular_inertia(inertia: Vector) -> None:
     """Turn the mobility that :func:`operational_inertia` leaves in ``inertia`` at a
     singularity into Λ, its pseudo-inverse (singular values under ``SINGULAR_RCOND`` × the
     largest dropped)."""
-    copy_into(np.linalg.pinv(inertia, SINGULAR_RCOND), inertia)
+    copy_into(np.linalg.pinv(inertia, SINGULAR_RCOND), inertia)  # type: ignore[arg-type]
 
 
 @numba.njit(cache=True, error_model="numpy")
