@@ -1,4 +1,4 @@
-"""A controller's step kernel compiled in a second process on a first run
+"""A deployment's control kernels compiled in a second process on a first run
 (:mod:`action_templates.control.ahead`): taken into the keyed cache, never over the
 parent's own files, and a failed child costs nothing but time."""
 
@@ -19,7 +19,6 @@ import numba
 from numba.core import event
 
 from action_templates.control import ahead
-from action_templates.control.impedance import STEP_KERNEL
 
 compiles = []
 
@@ -35,10 +34,12 @@ class Seen(event.Listener):
 ahead.compile_ahead("impedance_ff")
 started = ahead._child is not None
 event.register("numba:compile", Seen())
-ahead.ready()  # the wait is the one compile this process sees
-STEP_KERNEL.compile()  # loaded from the cache the child filled
+kernels = ahead.deployment_kernels("impedance_ff")
+for step in kernels:  # the first looks up, waits for the child (the one compile seen here)
+    step.compile()  # and each is loaded from the cache the child filled
+cached = all(step.cached() for step in kernels)
 folders = len(list(Path(numba.config.CACHE_DIR).parent.iterdir()))
-print(started, STEP_KERNEL.cached(), ",".join(compiles) or "none", folders)
+print(started, cached, ",".join(compiles) or "none", folders)
 """
 
 
@@ -53,7 +54,7 @@ def _run(cache_home: Path) -> list[str]:
 
 
 def test_a_first_run_compiles_the_step_kernel_in_a_second_process(tmp_path: Path):
-    # Cold: a child compiles; the parent compiles nothing itself, and its folder is gone.
+    # Cold: a child compiles; the parent compiles none of its kernels, and its folder is gone.
     assert _run(tmp_path) == ["True", "True", "impedance_torque", "1"]
     # Warm: no child, nothing compiled, nothing waited for.
     assert _run(tmp_path) == ["False", "True", "none", "1"]
@@ -77,7 +78,7 @@ def test_a_failed_child_leaves_nothing(tmp_path: Path):
     (folder / "key" / "control_x").mkdir(parents=True)
     (folder / "key" / "control_x" / "a.nbi").write_text("a")
     failing = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
-    ahead._child = ahead._Child(failing, folder, cache, STEP_KERNEL)
+    ahead._child = ahead._Child(failing, folder, cache, [STEP_KERNEL])
     ahead.ready()
     assert ahead._child is None
     assert not folder.exists()

@@ -1,17 +1,19 @@
-"""A controller's step kernel compiled ahead, in a second process, while a deployment plans.
+"""A deployment's control kernels compiled ahead, in a second process, while it plans.
 
 numba compiles one kernel at a time in one process, and a first run of ``deploy-network``
-spends most of its time compiling: the planner's inverse kinematics first, the impedance
-controller's step kernel (about 9 s of CPU) only when the first insertion starts. With two
-cores the two can overlap: :func:`compile_ahead`, called as the command starts, starts
-``sys.executable -m action_templates.control.ahead NAME``, which compiles the kernel of the
-controller ``NAME`` (its kind's :class:`StepKernel`) into a private folder beside the keyed
-cache (:mod:`action_templates.kernel_cache`); :func:`ready`, called when a controller is
-built, waits for it and moves its files into the keyed folder, never over a file already
-there. So the two processes never write one file (numba's index of a kernel is read,
+spends most of its time compiling: the planner's inverse kinematics first, then, as the
+robot starts moving, the arm's state with a spike held, the joint-space path and the
+controller's step kernel (about 13 s of CPU together). With two cores the two can overlap:
+:func:`compile_ahead`, called as the command starts, starts ``sys.executable -m
+action_templates.control.ahead NAME``, which compiles :func:`deployment_kernels` for the
+controller ``NAME`` into a private folder beside the keyed cache
+(:mod:`action_templates.kernel_cache`). In this process, the first time numba looks one of
+them up in its cache (the kernel's first call), :func:`ready` waits for the child and moves
+its files into the keyed folder, never over a file already there; the lookup then finds
+the kernel. So the two processes never write one file (numba's index of a kernel is read,
 changed and written back: two writers could lose an entry), and a child that fails or is
-killed costs only time: what it did not leave, the parent compiles as before. A warm run
-starts no child (the kernel's index is in the keyed folder already).
+killed costs only time: what it did not leave, this process compiles as before. A warm run
+starts no child (the controller's kernel is in the keyed folder already).
 """
 
 from __future__ import annotations
@@ -46,36 +48,68 @@ class StepKernel:
         """Return whether numba's cache folder holds an index for the kernel (a warm run)."""
         return Path(self.kernel._cache._cache_file._index_path).is_file()
 
+    def wait_for_child(self) -> None:
+        """Make numba's cache lookup of the kernel for :attr:`arguments` (its first call in
+        this process) call :func:`ready` first."""
+        cache = self.kernel._cache
+        look_up = cache.load_overload
+
+        def load_overload(signature: Any, target_context: Any) -> Any:
+            if tuple(signature) == self.arguments:
+                ready()
+            return look_up(signature, target_context)
+
+        cache.load_overload = load_overload
+
+    def look_up_plainly(self) -> None:
+        """Undo :meth:`wait_for_child`."""
+        vars(self.kernel._cache).pop("load_overload", None)
+
+
+def deployment_kernels(controller: str) -> list[StepKernel]:
+    """Return the kernels a deployment with ``controller`` compiles once its robot moves
+    (those not compiled by then: the planner compiles the rest), in the order it calls
+    them: the arm's state with a spike held (:meth:`~..sim.arm.Arm.robot_state` passes the
+    spike's tip read-only), the joint-space path, the controller's step kernel."""
+    import numba  # here: this module is no kernel source (kernel_cache)
+
+    from .chain import chain_terms_into
+    from .joint import path_torque
+    from .registry import controller_kind
+
+    array, frozen = numba.types.float64[::1], numba.types.Array(numba.float64, 1, "C", True)
+    arm_state = (numba.types.float64[:, ::1], array, array, frozen, array, array)
+    path = (array, array, array, *(numba.float64,) * 4, array)
+    found = [StepKernel(chain_terms_into, arm_state), StepKernel(path_torque, path)]
+    step = controller_kind(controller).kernel
+    return found if step is None else [*found, step]
+
 
 @dataclass
 class _Child:
-    """The compiling process, the folder it writes, and the kernel it compiles."""
+    """The compiling process, the folder it writes, and the kernels it compiles."""
 
     process: subprocess.Popen[bytes]
     folder: Path
     cache: Path
-    step: StepKernel
+    kernels: list[StepKernel]
 
 
 _child: _Child | None = None
 
 
 def compile_ahead(controller: str | None) -> None:
-    """Start compiling the step kernel of ``controller`` (a known name; None: the templates'
-    own, nothing started) in a second process, unless numba runs without compiling, the
-    kernel is cached already, or a child runs already."""
+    """Start compiling :func:`deployment_kernels` for ``controller`` (a known name; None:
+    the templates' own, nothing started) in a second process, unless numba runs without
+    compiling, the controller's kernel is cached already, or a child runs already."""
     global _child
     if controller is None or _child is not None:
-        return
-    from .registry import controller_kind
-
-    step = controller_kind(controller).kernel
-    if step is None:
         return
     import numba  # noqa: F401 (its settings below: plain attributes, untyped)
 
     config: Any = sys.modules["numba.core.config"]
-    if config.DISABLE_JIT or step.cached():
+    kernels = [] if config.DISABLE_JIT else deployment_kernels(controller)
+    if not kernels or kernels[-1].cached():
         return
     cache = Path(config.CACHE_DIR)
     folder = Path(tempfile.mkdtemp(prefix=f"{cache.name}.ahead-", dir=cache.parent))
@@ -91,7 +125,9 @@ def compile_ahead(controller: str | None) -> None:
     except OSError:
         shutil.rmtree(folder, ignore_errors=True)
         return
-    _child = _Child(process, folder, cache, step)
+    _child = _Child(process, folder, cache, kernels)
+    for step in kernels:
+        step.wait_for_child()
     atexit.register(_finish, wait=False)
 
 
@@ -103,7 +139,7 @@ def ready() -> None:
         return
     from numba.core import event
 
-    step = child.step
+    step = child.kernels[-1]
     details = {"dispatcher": step.kernel, "args": step.arguments, "return_type": None}
     with event.trigger_event("numba:compile", data=details):
         _finish(wait=True)
@@ -111,11 +147,13 @@ def ready() -> None:
 
 def _finish(wait: bool) -> None:
     """Take the child's files if it has ended (after waiting for it, if ``wait``), else
-    stop it; remove its folder."""
+    stop it; remove its folder; let numba look the kernels up plainly again."""
     global _child
     child, _child = _child, None
     if child is None:
         return
+    for step in child.kernels:
+        step.look_up_plainly()
     try:
         code = child.process.wait(CHILD_TIMEOUT_S if wait else 0)
     except subprocess.TimeoutExpired:
@@ -142,11 +180,8 @@ def merge(source: Path, target: Path) -> None:
 
 
 def main(argv: list[str]) -> int:
-    """Compile the step kernel of the controller ``argv[0]`` (the child's work)."""
-    from .registry import controller_kind
-
-    step = controller_kind(argv[0]).kernel
-    if step is not None:
+    """Compile :func:`deployment_kernels` for the controller ``argv[0]`` (the child's work)."""
+    for step in deployment_kernels(argv[0]):
         step.compile()
     return 0
 

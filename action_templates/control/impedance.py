@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from ..soil.tabulated import TabulatedForce
-from .ahead import StepKernel, ready
+from .ahead import StepKernel
 from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward, feed_forward_z
 from .geometry import orientation_error
@@ -213,7 +213,6 @@ class ImpedanceController:
     _design: TaskInertia = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        ready()  # the kernel, if a second process compiles it (a first run)
         self._design = TaskInertia(len(self.posture))
         feed = self.feed_forward
         # Without a feed-forward the kernel takes θ = 0 and a law it never reads.
