@@ -108,11 +108,16 @@ def compile_ahead(controller: str | None) -> None:
     import numba  # noqa: F401 (its settings below: plain attributes, untyped)
 
     config: Any = sys.modules["numba.core.config"]
-    kernels = [] if config.DISABLE_JIT else deployment_kernels(controller)
+    # Without a cache folder (numba's cache beside the sources) none to compile beside.
+    kernels = [] if config.DISABLE_JIT or not config.CACHE_DIR else deployment_kernels(controller)
     if not kernels or kernels[-1].cached():
         return
     cache = Path(config.CACHE_DIR)
-    folder = Path(tempfile.mkdtemp(prefix=f"{cache.name}.ahead-", dir=cache.parent))
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        folder = Path(tempfile.mkdtemp(prefix=f"{cache.name}.ahead-", dir=cache.parent))
+    except OSError:  # a cache that cannot be written: nothing ahead
+        return
     env = {**os.environ, "NUMBA_CACHE_DIR": str(folder / cache.name)}
     try:
         process = subprocess.Popen(
