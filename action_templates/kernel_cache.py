@@ -15,6 +15,9 @@ Numba reads ``NUMBA_CACHE_DIR`` when ``numba.core.config`` is first imported: th
 ``__init__`` calls :func:`key_before_numba`, which sets it as numba's import starts (a finder
 on ``sys.meta_path``), so that a command that compiles nothing (``--help``, ``templates
 list``) neither hashes the sources nor imports numba. Worker processes inherit the folder.
+A first ``deploy-network`` compiles its control kernels in a second process into a folder
+beside it, ``KEY.ahead-…``, moved in and removed as the run needs them
+(:mod:`action_templates.control.ahead`).
 """
 
 from __future__ import annotations
