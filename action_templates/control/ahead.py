@@ -28,6 +28,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba
+
 #: How long :func:`ready` waits for the child before it stops it and compiles itself, s.
 CHILD_TIMEOUT_S = 600.0
 
@@ -71,8 +73,6 @@ def deployment_kernels(controller: str) -> list[StepKernel]:
     (those not compiled by then: the planner compiles the rest), in the order it calls
     them: the arm's state with a spike held (:meth:`~..sim.arm.Arm.robot_state` passes the
     spike's tip read-only), the joint-space path, the controller's step kernel."""
-    import numba  # here: this module is no kernel source (kernel_cache)
-
     from .chain import chain_terms_into
     from .joint import path_torque
     from .registry import controller_kind
@@ -105,9 +105,7 @@ def compile_ahead(controller: str | None) -> None:
     global _child
     if controller is None or _child is not None:
         return
-    import numba  # noqa: F401 (its settings below: plain attributes, untyped)
-
-    config: Any = sys.modules["numba.core.config"]
+    config: Any = numba.config  # its settings: plain attributes, untyped
     # Without a cache folder (numba's cache beside the sources) none to compile beside.
     kernels = [] if config.DISABLE_JIT or not config.CACHE_DIR else deployment_kernels(controller)
     if not kernels or kernels[-1].cached():
