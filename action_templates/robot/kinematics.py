@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..bodies import GeophoneGeometry
-from ..control.chain import BASE_POSITION, BASE_ROTATION, MOUNT_SIZE, chain_terms
+from ..control.chain import BASE_POSITION, BASE_ROTATION, MOUNT_SIZE, chain_terms, chain_terms_into
 from ..control.geometry import (
     orientation_error,
     quat_conjugate,
@@ -33,6 +33,7 @@ from ..control.geometry import (
 from ..control.state import RobotState, state_layout
 from ..description.robot import Posture, RobotDescription
 from ..errors import InputError
+from .lapack import dot, solve_in_place, times_transposed, transposed_times
 from .localisation import Beacon
 
 Vector = NDArray[np.float64]
@@ -54,31 +55,68 @@ RACK_CLEARANCE_M = 0.10
 def _solve(chain, mount, point, position, orientation, start, lower, upper):
     """Return joint angles and how far the tool point lands from ``position`` (m) by damped
     least squares from ``start`` (:meth:`Kinematics.solve`), the angles kept within
-    ``lower`` and ``upper``."""
+    ``lower`` and ``upper``.
+
+    Written in element loops on the BLAS and LAPACK calls numba's ``np.dot`` and
+    ``np.linalg.solve`` make (:mod:`.lapack`): the same numbers, in a fraction of the
+    compile time (the wrappers and numba's shape messages of slice assignments)."""
     n = start.size
-    _, _, at_position, at_orientation, _, _, at_jacobian, _, _ = state_layout(n)
+    _, _, at_position, at_orientation, _, _, at_jacobian, at_mass, size = state_layout(n)
     joints = np.zeros(2 * n)
-    joints[:n] = start
+    for i in range(n):
+        joints[i] = start[i]
     offset = np.zeros(3)
-    damping = 2.5e-3 * np.eye(6)
+    packed = np.empty(size)
     error = np.empty(6)
+    product = np.empty((6, 6))  # J Jᵀ
+    system = np.empty(36)  # J Jᵀ + damping, column-major as LAPACK reads it
+    pivots = np.empty(6, np.int32)
+    step = np.empty(n)
+    scalars = np.empty(3)
     for _ in range(400):
-        packed = chain_terms(chain, joints, mount, point, offset)
-        error[:3] = position - packed[at_position : at_position + 3]
-        error[3:] = -orientation_error(packed[at_orientation : at_orientation + 4], orientation)
-        linear, angular = error[:3], error[3:]
-        if math.sqrt(np.dot(linear, linear)) < 1e-6 and math.sqrt(np.dot(angular, angular)) < 1e-5:
+        chain_terms_into(chain, joints, mount, point, offset, packed)
+        turn = orientation_error(packed[at_orientation : at_orientation + 4], orientation)
+        for r in range(3):
+            error[r] = position[r] - packed[at_position + r]
+            error[3 + r] = -turn[r]
+        linear = math.sqrt(dot(error[:3], error[:3], scalars))
+        if linear < 1e-6 and math.sqrt(dot(error[3:], error[3:], scalars)) < 1e-5:
             break
-        j = packed[at_jacobian : at_jacobian + 6 * n].reshape(6, n)
-        step = np.dot(j.T, np.linalg.solve(np.dot(j, j.T) + damping, error))
-        norm = math.sqrt(np.dot(step, step))
+        j = packed[at_jacobian:at_mass].reshape(6, n)
+        times_transposed(j, product, scalars)
+        for c in range(6):
+            for r in range(6):
+                system[6 * c + r] = product[r, c] + (2.5e-3 if r == c else 0.0)
+        solve_in_place(system, pivots, error)
+        transposed_times(j, error, step, scalars)
+        norm = math.sqrt(dot(step, step, scalars))
         if norm > 0.3:
-            step *= 0.3 / norm
-        joints[:n] = np.minimum(np.maximum(joints[:n] + step, lower), upper)
-    packed = chain_terms(chain, joints, mount, point, offset)
-    reached = packed[at_position : at_position + 3] - position
-    miss = math.sqrt(np.dot(reached, reached))
+            scale = 0.3 / norm
+            for i in range(n):
+                step[i] *= scale
+        for i in range(n):
+            joints[i] = _np_minimum(_np_maximum(joints[i] + step[i], lower[i]), upper[i])
+    chain_terms_into(chain, joints, mount, point, offset, packed)
+    for r in range(3):
+        error[r] = packed[at_position + r] - position[r]
+    miss = math.sqrt(dot(error[:3], error[:3], scalars))
     return joints[:n].copy(), miss
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _np_maximum(a, b):
+    """Return ``np.maximum(a, b)`` of two floats (a NaN wins, the first one first)."""
+    if a != a or b != b:
+        return a if a != a else b
+    return a if a >= b else b
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _np_minimum(a, b):
+    """Return ``np.minimum(a, b)`` of two floats (a NaN wins, the first one first)."""
+    if a != a or b != b:
+        return a if a != a else b
+    return a if a <= b else b
 
 
 class Kinematics:
