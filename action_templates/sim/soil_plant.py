@@ -69,6 +69,7 @@ from numpy.typing import NDArray
 from ..control.vec3 import cross as _cross
 from ..soil.plant_truth import PlantTruth
 from ..soil.rocks import ROCK_UNLOADING_N_M, spike_point_distance
+from ..soil.tabulated import sampled_force
 from .bullet import pybullet
 from .geophone import Geophone
 
@@ -390,7 +391,9 @@ def soil_reaction(
 
     # Vertical: rigid-plastic with an elastic contact, the soil's viscous part while advancing.
     sinking = -linear[2]
-    yield_force = np.interp(depth, law_depth, law_force) + c[SOIL_DAMPING] * max(sinking, 0.0)
+    # np.interp's arithmetic at one depth (> 0 here), without its compile.
+    truth_force = sampled_force(depth, law_depth, law_force)
+    yield_force = truth_force + c[SOIL_DAMPING] * max(sinking, 0.0)
     k = c[VERTICAL_STIFFNESS]
     memory[HOLE] = max(memory[HOLE], depth - yield_force / k)
     elastic = k * (depth - memory[HOLE]) + c[VERTICAL_DAMPING] * sinking
@@ -483,8 +486,9 @@ def soil_reaction(
 
     if not memory[ENTERED]:
         memory[ENTERED] = 1.0
-        memory[ENTRY_POINT : ENTRY_POINT + 3] = crossing
-        memory[ENTRY_AXIS : ENTRY_AXIS + 3] = axis
+        # By element: a slice assignment compiles numba's shape message (seconds).
+        memory[ENTRY_POINT], memory[ENTRY_POINT + 1], memory[ENTRY_POINT + 2] = crossing
+        memory[ENTRY_AXIS], memory[ENTRY_AXIS + 1], memory[ENTRY_AXIS + 2] = axis
         for i in range(rocks.shape[0]):  # the rocks are fixed in the soil from now on
             x = crossing[0] + rocks[i, ROCK_OFFSET]
             y = crossing[1] + rocks[i, ROCK_OFFSET + 1]
