@@ -1,6 +1,6 @@
-"""A deployment's control kernels compiled in a second process on a first run
-(:mod:`action_templates.control.ahead`): taken into the keyed cache, never over the
-parent's own files, and a failed child costs nothing but time."""
+"""A deployment's kernels compiled in a second process on a first run
+(:mod:`action_templates.control.ahead`): taken into the keyed cache kernel by kernel, never
+over the parent's own files, and a failed child costs nothing but time."""
 
 from __future__ import annotations
 
@@ -16,30 +16,21 @@ SCRIPT = """
 from pathlib import Path
 
 import numba
-from numba.core import event
 
 from action_templates.control import ahead
 
-compiles = []
-
-
-class Seen(event.Listener):
-    def on_start(self, ev):
-        compiles.append(ev.data["dispatcher"].py_func.__name__)
-
-    def on_end(self, ev):
-        pass
-
-
-ahead.compile_ahead("impedance_ff")
+also = ("action_templates.sim.soil_plant:SOIL_KERNEL",)
+ahead.compile_ahead("impedance_ff", also)
 started = ahead._child is not None
-event.register("numba:compile", Seen())
-kernels = ahead.deployment_kernels("impedance_ff")
-for step in kernels:  # the first looks up, waits for the child (the one compile seen here)
-    step.compile()  # and each is loaded from the cache the child filled
+kernels = ahead.ahead_kernels("impedance_ff", also)
+for step in kernels:  # each looks up, waits for the child if it must, and loads
+    step.compile()
 cached = all(step.cached() for step in kernels)
+# numba counts a kernel loaded from its cache a hit, one compiled here a miss.
+hits = sum(sum(step.kernel.stats.cache_hits.values()) for step in kernels)
+misses = sum(sum(step.kernel.stats.cache_misses.values()) for step in kernels)
 folders = len(list(Path(numba.config.CACHE_DIR).parent.iterdir()))
-print(started, cached, ",".join(compiles) or "none", folders)
+print(started, cached, len(kernels), hits, misses, folders)
 """
 
 
@@ -54,10 +45,11 @@ def _run(cache_home: Path) -> list[str]:
 
 
 def test_a_first_run_compiles_the_step_kernel_in_a_second_process(tmp_path: Path):
-    # Cold: a child compiles; the parent compiles none of its kernels, and its folder is gone.
-    assert _run(tmp_path) == ["True", "True", "impedance_torque", "1"]
-    # Warm: no child, nothing compiled, nothing waited for.
-    assert _run(tmp_path) == ["False", "True", "none", "1"]
+    # Cold: a child compiles the four (the soil plant's named by a higher layer); the parent
+    # loads each from the cache, compiles none, and the child's folder is gone.
+    assert _run(tmp_path) == ["True", "True", "4", "4", "0", "1"]
+    # Warm: no child, each loaded.
+    assert _run(tmp_path) == ["False", "True", "4", "4", "0", "1"]
 
 
 def test_the_merge_leaves_the_parents_own_files(tmp_path: Path):
@@ -83,3 +75,24 @@ def test_a_failed_child_leaves_nothing(tmp_path: Path):
     assert ahead._child is None
     assert not folder.exists()
     assert not cache.exists()
+
+
+def test_a_kernel_sealed_is_taken_while_the_child_compiles_the_next(tmp_path: Path):
+    folder, cache = tmp_path / "key.ahead-1", tmp_path / "key"
+    work = folder / "key"
+    (work / "control_x").mkdir(parents=True)
+    (work / "control_x" / "a.nbi").write_text("a")
+    (work / "control_x" / "a.1.nbc").write_text("a1")
+    ahead.seal(work, folder / "done-0")  # the child's first kernel
+    (work / "control_x" / "b.nbi").write_text("b")  # its second, being written
+    running = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    ahead._child = ahead._Child(running, folder, cache, [STEP_KERNEL, STEP_KERNEL])
+    try:
+        ahead.ready(0)
+        assert ahead._child is not None and running.poll() is None
+        assert sorted(p.name for p in (cache / "control_x").iterdir()) == ["a.1.nbc", "a.nbi"]
+    finally:
+        ahead._finish()
+    assert ahead._child is None and running.poll() is not None
+    assert not folder.exists()
+    assert sorted(p.name for p in (cache / "control_x").iterdir()) == ["a.1.nbc", "a.nbi"]

@@ -293,7 +293,8 @@ def run_deploy_network(args: argparse.Namespace) -> int:
     layout = layout_of(args)
     from ..control.ahead import compile_ahead  # here: the other commands compile nothing ahead
 
-    compile_ahead(layout.controller)  # a first run: its step kernel, beside the planning
+    # A first run: its control kernels, then the soil plant's, beside the planning.
+    compile_ahead(layout.controller, also=("action_templates.sim.soil_plant:SOIL_KERNEL",))
     registry = load_registry(args.templates, args.models)
     out = args.out or Path("out") / plain_name(layout.name, layout.path, "name")
     deployment = Deployment(

@@ -66,6 +66,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from ..control.ahead import StepKernel
 from ..control.vec3 import cross as _cross
 from ..soil.plant_truth import PlantTruth
 from ..soil.rocks import ROCK_UNLOADING_N_M, spike_point_distance
@@ -558,3 +559,15 @@ def soil_reaction(
     report[FORCE], report[FORCE + 1], report[FORCE + 2] = fx, fy, fz
     report[TORQUE], report[TORQUE + 1], report[TORQUE + 2] = tx, ty, tz
     return True
+
+
+_TRIPLE, _QUATERNION = (
+    numba.types.UniTuple(numba.float64, 3),
+    numba.types.UniTuple(numba.float64, 4),
+)
+#: The kernel and the argument types :meth:`SoilPlant.stepper` passes (PyBullet's tuples of
+#: floats, the plant's array): what a first run compiles ahead
+#: (:func:`~..control.ahead.compile_ahead`, named ``action_templates.sim.soil_plant:SOIL_KERNEL``).
+SOIL_KERNEL = StepKernel(
+    soil_reaction, (_TRIPLE, _QUATERNION, _TRIPLE, _TRIPLE, numba.float64[::1])
+)
