@@ -8,12 +8,14 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 from action_templates.control import ahead
 from action_templates.control.impedance import STEP_KERNEL
 
 SCRIPT = """
 from pathlib import Path
+from types import SimpleNamespace
 
 import numba
 
@@ -96,3 +98,19 @@ def test_a_kernel_sealed_is_taken_while_the_child_compiles_the_next(tmp_path: Pa
     assert ahead._child is None and running.poll() is not None
     assert not folder.exists()
     assert sorted(p.name for p in (cache / "control_x").iterdir()) == ["a.1.nbc", "a.nbi"]
+
+
+def test_while_it_waits_the_parent_compiles_the_childs_last_kernel(tmp_path: Path):
+    folder, cache = tmp_path / "key.ahead-1", tmp_path / "key"
+    folder.mkdir()
+    compiled: list[tuple[str, ...]] = []
+    last = ahead.StepKernel(
+        SimpleNamespace(_cache=SimpleNamespace(), compile=compiled.append), ("x",)
+    )
+    sealing = f"import os, time; time.sleep(0.5); os.mkdir({str(folder / 'done-0')!r})"
+    child = subprocess.Popen([sys.executable, "-c", sealing + "; time.sleep(60)"])
+    ahead._child = ahead._Child(child, folder, cache, [STEP_KERNEL, last])
+    ahead.ready(0)  # the first kernel is not sealed yet: the parent compiles the last
+    assert compiled == [("x",)]
+    assert ahead._child is None and child.poll() is not None  # nothing more to give
+    assert not folder.exists()

@@ -16,7 +16,9 @@ and moves the files of ``done-0`` … ``done-K`` into the keyed folder, never ov
 already there; the lookup then finds the kernel. So the two processes never write one file
 (numba's index of a kernel is read, changed and written back: two writers could lose an
 entry), never read a folder being written, and a child that fails or is killed costs only
-time: what it did not leave, this process compiles as before. A warm run starts no child
+time: what it did not leave, this process compiles as before. While it waits, this
+process compiles the child's last kernel itself, if one comes after the awaited one (it
+would only wait; the child is stopped once it has nothing more to give). A warm run starts no child
 (every kernel is in the keyed folder already).
 """
 
@@ -177,6 +179,7 @@ def ready(place: int | None = None) -> None:
         step = child.kernels[last]
         details = {"dispatcher": step.kernel, "args": step.arguments, "return_type": None}
         with event.trigger_event("numba:compile", data=details):
+            _compile_the_last_here(child, last)
             deadline = time.monotonic() + CHILD_TIMEOUT_S
             while time.monotonic() < deadline:
                 time.sleep(POLL_S)
@@ -184,6 +187,15 @@ def ready(place: int | None = None) -> None:
                     break
     if child.taken <= last or child.taken == len(child.kernels):
         _finish()  # it failed, or it has nothing more to give
+
+
+def _compile_the_last_here(child: _Child, waited_for: int) -> None:
+    """Compile the child's last kernel in this process, if it comes after the one waited
+    for: this process would only wait (the child, going in order, reaches it last)."""
+    if len(child.kernels) - 1 > waited_for:
+        step = child.kernels.pop()  # the child's copy is never taken
+        step.look_up_plainly()
+        step.compile()
 
 
 def _take(child: _Child) -> bool:
