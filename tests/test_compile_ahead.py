@@ -47,9 +47,10 @@ def _run(cache_home: Path) -> list[str]:
 
 
 def test_a_first_run_compiles_the_step_kernel_in_a_second_process(tmp_path: Path):
-    # Cold: a child compiles the four (the soil plant's named by a higher layer); the parent
-    # loads each from the cache, compiles none, and the child's folder is gone.
-    assert _run(tmp_path) == ["True", "True", "4", "4", "0", "1"]
+    # Cold: a child compiles the four (the soil plant's named by a higher layer); the parent,
+    # waiting at once for the first, compiles the last itself and loads the other three from
+    # the cache; the child's folder is gone.
+    assert _run(tmp_path) == ["True", "True", "4", "3", "1", "1"]
     # Warm: no child, each loaded.
     assert _run(tmp_path) == ["False", "True", "4", "4", "0", "1"]
 

@@ -16,7 +16,7 @@ and moves the files of ``done-0`` … ``done-K`` into the keyed folder, never ov
 already there; the lookup then finds the kernel. So the two processes never write one file
 (numba's index of a kernel is read, changed and written back: two writers could lose an
 entry), never read a folder being written, and a child that fails or is killed costs only
-time: what it did not leave, this process compiles as before. While it waits, this
+time: what it did not leave, this process compiles as before. At its first wait, this
 process compiles the child's last kernel itself, if one comes after the awaited one (it
 would only wait; the child is stopped once it has nothing more to give). A warm run starts no child
 (every kernel is in the keyed folder already).
@@ -114,14 +114,15 @@ def ahead_kernels(controller: str, also: Sequence[str]) -> list[StepKernel]:
 
 @dataclass
 class _Child:
-    """The compiling process, the folder it writes, the kernels it compiles and how many
-    of them this process has taken."""
+    """The compiling process, the folder it writes, the kernels it compiles, how many of
+    them this process has taken and whether it compiled the child's last itself."""
 
     process: subprocess.Popen[bytes]
     folder: Path
     cache: Path
     kernels: list[StepKernel]
     taken: int = 0
+    compiled_here: bool = False
 
 
 _child: _Child | None = None
@@ -190,9 +191,11 @@ def ready(place: int | None = None) -> None:
 
 
 def _compile_the_last_here(child: _Child, waited_for: int) -> None:
-    """Compile the child's last kernel in this process, if it comes after the one waited
-    for: this process would only wait (the child, going in order, reaches it last)."""
-    if len(child.kernels) - 1 > waited_for:
+    """Compile the child's last kernel in this process at the first wait, if it comes
+    after the one waited for: this process would only wait (the child, going in order,
+    reaches it last). Once: a later wait may be short, and a kernel before the last long."""
+    if not child.compiled_here and len(child.kernels) - 1 > waited_for:
+        child.compiled_here = True
         step = child.kernels.pop()  # the child's copy is never taken
         step.look_up_plainly()
         step.compile()
