@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import pytest
@@ -126,20 +127,21 @@ def test_the_description_reaches_the_report(tmp_path):
 
 
 @pytest.mark.slow  # a deployment
-def test_without_obspy_the_deployment_runs_and_says_the_survey_was_skipped(
+def test_without_obspy_the_deployment_surveys_and_refuses_only_seed_files(
     tmp_path, monkeypatch, capsys
 ):
-    """The quickstart installs no ObsPy: a layout with a survey still deploys, the run says
-    the survey needs it, the report has none; asking for miniSEED is refused before any
-    simulation."""
+    """The quickstart installs no ObsPy: a layout with a survey deploys and surveys (the
+    filter and the picker are the project's own), and only the StationXML and miniSEED
+    files that need ObsPy are refused, before any simulation."""
     from action_templates import extras
 
     monkeypatch.setitem(extras.EXTRAS, "seismo", ("no_such_module_obspy", "ObsPy"))
+    monkeypatch.setitem(sys.modules, "obspy", None)  # any import of ObsPy fails
     path = one_station(tmp_path)
     code, report = run(path, tmp_path / "out")
-    assert code == 0 and report["survey"] is None
+    assert code == 0 and report["survey"] is not None
     hint = "needs ObsPy: pip install 'action-templates[seismo]'"
-    assert f"no self-survey: the self-survey {hint}" in capsys.readouterr().err
+    assert "no self-survey" not in capsys.readouterr().err
     for option in ("--waveforms", "--stationxml"):
         out = tmp_path / option.strip("-")
         assert main(["deploy-network", str(path), "--out", str(out), option]) == 2

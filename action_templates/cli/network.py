@@ -304,8 +304,6 @@ def run_deploy_network(args: argparse.Namespace) -> int:
         recording=None if args.no_record else _recording,
         on_fault=lambda fault: warn(str(fault)),
     )
-    for warning in deployment.warnings:
-        warn(warning)
     with ExitStack() as folders:
         folders.enter_context(output_folder(args, out))
         if args.stationxml:

@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Protocol
 
 from ..errors import InputError
-from ..extras import missing
 from ..files.outputs import save_figure
 from ..network.layout import Layout
 from ..network.terrain import Terrain
@@ -43,7 +42,7 @@ from .report import write_report
 from .rover import GeophoneImu, network_robot
 from .self_survey import survey_network, write_miniseed
 from .shot_gathers import Gather, check_segy, shot_gathers, shot_rows, write_segy, write_shot_csv
-from .stationxml import check_stationxml, obspy_available, require_obspy, write_stationxml
+from .stationxml import check_stationxml, require_obspy, write_stationxml
 
 #: The files a deployment writes in its folder besides report.json and report.md.
 MAP_FILE, RECORDING_FILE = "map.png", "recording.rrd"
@@ -130,11 +129,7 @@ class Deployment:
         #: The run's observers (the recording among them), once it has started: which
         #: raised and were stopped, and the first bug among them (:meth:`Observers.raise_bug`).
         self.observers = Observers()
-        #: What the caller should be told: why the layout's survey does not run.
-        self.warnings: list[str] = []
-        self.surveying = survey and layout.survey is not None and obspy_available()
-        if survey and layout.survey is not None and not self.surveying:
-            self.warnings.append(f"no self-survey: {missing('seismo', 'the self-survey')}")
+        self.surveying = survey and layout.survey is not None
         self.sensor = self._check_outputs()
         #: The layout's terrain, made once: the plan's and the rover's.
         self.terrain = layout_terrain(layout) if terrain is None else terrain

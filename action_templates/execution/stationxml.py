@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
-from ..extras import installed, require
+from ..extras import require
 from ..files.outputs import replacing
 from ..planning.planner import NetworkPlan
 from ..soil.feme import SPIKE_LENGTH_M
@@ -95,11 +95,6 @@ def surface_xyz(station: StationOutcome) -> tuple[float, float, float]:
     assert station.as_built_xyz is not None, f"{station.name} was not built"
     x, y, tip_z = station.as_built_xyz
     return x, y, tip_z + (station.depth_m or 0.0)
-
-
-def obspy_available() -> bool:
-    """Return whether ObsPy (the ``seismo`` extra) is installed."""
-    return installed("seismo")
 
 
 def require_obspy(where: str = "--stationxml") -> None:
