@@ -8,6 +8,7 @@ import math
 import networkx as nx
 import numpy as np
 import pytest
+from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
 from action_templates.errors import PlanningError
@@ -18,7 +19,9 @@ from action_templates.planning.route import (
     MAX_DRIVE_SLOPE_DEG,
     TraversabilityGraph,
     _clear_cells,
+    tree_path,
 )
+from action_templates.planning.shortest import Searcher
 
 
 def reference_graph(terrain: Terrain) -> tuple[nx.Graph, np.ndarray, np.ndarray, np.ndarray]:
@@ -162,7 +165,22 @@ def test_one_point_heights_slopes_and_clearances_are_the_arrays_to_the_bit(terra
     assert bare.clearance_at(1.0, 2.0) == math.inf == float(bare.rock_clearance_m(1.0, 2.0))
 
 
-def test_a_drives_way_goes_round_the_wall_by_the_cheapest_cells(walled):
+@pytest.fixture(scope="module")
+def ring() -> TraversabilityGraph:
+    """The graph of a terrain with a closed ring of rocks 3 m about the origin."""
+    shut = [{"center": [3.0 * math.cos(a), 3.0 * math.sin(a)], "radius_m": 0.6} for a in
+            np.radians(np.arange(0, 360, 10))]  # fmt: skip
+    return TraversabilityGraph(Terrain(TerrainSpec((30.0, 20.0), (0.0, 0.0), 0.25, 0.0, 0,
+                                                   tuple(shut)), 1))  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def flat() -> Terrain:
+    """Level ground: equal paths everywhere."""
+    return Terrain(TerrainSpec((60.0, 40.0), (0.0, 0.0), 0.25, 0.0, 0, 0), 7, [(0.0, 0.0)])
+
+
+def test_a_drives_way_goes_round_the_wall_by_the_cheapest_cells(walled, ring):
     """The way a drive follows from A to B, 4 m apart across the wall: round its open end
     (the search grown past its first bound), cell to cell, as cheap as networkx's path; the
     straight line where nothing joins them."""
@@ -178,28 +196,76 @@ def test_a_drives_way_goes_round_the_wall_by_the_cheapest_cells(walled):
 
     cost = nx.dijkstra_path_length(reference, cell(graph.xy(graph.node(start))), cell(end))
     assert path_cost(graph, way) == pytest.approx(cost, rel=1e-12)
-    shut = [{"center": [3.0 * math.cos(a), 3.0 * math.sin(a)], "radius_m": 0.6} for a in
-            np.radians(np.arange(0, 360, 10))]  # fmt: skip
-    ring = TraversabilityGraph(Terrain(TerrainSpec((30.0, 20.0), (0.0, 0.0), 0.25, 0.0, 0,
-                                                   tuple(shut)), 1))  # fmt: skip
     assert ring.way((0.0, 0.0), (10.0, 0.0)) == ((0.0, 0.0), (10.0, 0.0))
 
 
-def test_a_bounded_search_is_the_whole_graphs_to_the_bit(terrain):
-    """A bounded search, run on the square of cells about its source, gives the costs and
-    the predecessors of SciPy's search of the whole graph, the choices between equal costs
-    too (a flat terrain is full of them)."""
-    flat = Terrain(TerrainSpec((60.0, 40.0), (0.0, 0.0), 0.25, 0.0, 0, 0), 7, [(0.0, 0.0)])
+def test_the_compiled_search_is_scipys_to_the_bit(terrain, flat):
+    """The whole search gives the costs and predecessors of SciPy's ``dijkstra``, the choices
+    between equal costs too (a flat terrain is full of them)."""
     for ground in (terrain, flat):
         graph = TraversabilityGraph(ground)
-        for point, limit in [((0.0, 0.0), 3.0), ((-28.0, 18.0), 7.5), ((12.3, -4.1), 9.0)]:
+        for point in [(0.0, 0.0), (-28.0, 18.0), (12.3, -4.1)]:
             source = graph.node(point)
-            costs, tree = graph.search(source, limit)
-            whole, whole_tree = dijkstra(
-                graph.weights, indices=source, return_predecessors=True, limit=limit
-            )
-            assert np.isfinite(costs).sum() > 20
+            costs, tree = graph.search(source)
+            whole, whole_tree = dijkstra(graph.weights, indices=source, return_predecessors=True)
+            assert np.isfinite(costs).sum() > 1000
             assert np.array_equal(costs, whole) and np.array_equal(tree, whole_tree)
+            assert tree.dtype == whole_tree.dtype
+
+
+def test_ties_are_broken_as_scipys_on_a_graph_full_of_them():
+    """Edges of costs 1 and 2 between random vertices: many paths cost the same, and which
+    vertex of equal cost is settled first decides predecessors (settled lowest first, they
+    differ). The whole search and the stopped one are SciPy's to the bit."""
+    rng = np.random.default_rng(3)
+    n = 400
+    rows, cols = rng.integers(0, n, 3000), rng.integers(0, n, 3000)
+    keep = rows != cols
+    graph = csr_array(
+        (rng.integers(1, 3, keep.sum()).astype(float), (rows[keep], cols[keep])), shape=(n, n)
+    )
+    search = Searcher(graph.indptr.astype(np.int32), graph.indices.astype(np.int32), graph.data)
+    for source in range(0, n, 7):
+        whole, tree = dijkstra(graph, indices=source, return_predecessors=True)
+        costs, predecessors = search.whole(source)
+        assert np.array_equal(costs, whole) and np.array_equal(predecessors, tree)
+        targets = rng.integers(0, n, 6)
+        best = int(np.argmin(whole[targets]))
+        assert search.nearest(source, targets) == (best, tree_path(tree, int(targets[best])))
+
+
+def searcher(graph: TraversabilityGraph) -> Searcher:
+    """Return a searcher of ``graph``'s edges."""
+    return Searcher(graph.weights.indptr, graph.weights.indices, graph.weights.data)
+
+
+def test_the_search_stopped_at_the_nearest_target_is_the_whole_searchs(terrain, flat, ring):
+    """Stopped at the first of several targets it settles, the search picks the first of
+    the cheapest by SciPy's whole search and its path to the bit (rough and flat ground,
+    where equal paths abound; a target listed twice); equal targets: the first listed; none
+    reached: −1."""
+    rng = np.random.default_rng(5)
+    for ground in (terrain, flat):
+        graph = TraversabilityGraph(ground)
+        search = searcher(graph)
+        open_cells = np.flatnonzero(graph.passable.ravel())
+        for _ in range(40):
+            source = int(rng.choice(open_cells))
+            whole, tree = dijkstra(graph.weights, indices=source, return_predecessors=True)
+            targets = rng.choice(open_cells, size=int(rng.integers(1, 12))).astype(np.int64)
+            targets = np.concatenate([targets, targets[:1]])
+            best = int(np.argmin(whole[targets]))
+            assert search.nearest(source, targets) == (best, tree_path(tree, int(targets[best])))
+    columns = graph.passable.shape[1]
+    source = graph.node((0.0, 0.0))
+    west, east = source - 3 * columns, source + 3 * columns  # 3 m either side, as cheap
+    assert search.nearest(source, np.array([west, east]))[0] == 0
+    assert search.nearest(source, np.array([east, west])) == (
+        0,
+        [source + k * columns for k in range(4)],
+    )
+    inside, outside = ring.node((0.0, 0.0)), ring.node((10.0, 0.0))
+    assert searcher(ring).nearest(inside, np.array([outside, outside])) == (-1, [])
 
 
 def test_the_cells_clear_of_rocks_are_the_whole_grids_to_the_bit(terrain):

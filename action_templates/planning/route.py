@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import csr_array
-from scipy.sparse.csgraph import dijkstra
 
 from ..errors import PlanningError
 from ..network.layout import XY
 from ..network.terrain import Terrain
+from .shortest import Searcher
 
 GRAPH_STEP_M = 1.0
 MAX_DRIVE_SLOPE_DEG = 20.0
@@ -36,7 +36,7 @@ BASE_EDGE_MARGIN_M = 0.5
 #: int32, negative for none), and node numbers.
 Costs = NDArray[np.float64]
 Tree = NDArray[np.int32]
-Nodes = NDArray[np.intp]
+Nodes = NDArray[np.int64]
 #: Neighbours of a cell, (di, dj): each edge of the 8-connected grid once.
 _NEIGHBOURS = ((1, 0), (0, 1), (1, 1), (1, -1))
 
@@ -120,14 +120,13 @@ class TraversabilityGraph:
             (np.concatenate([w, w]), (np.concatenate([a, b]), np.concatenate([b, a]))),
             shape=(size, size),
         )
-        # 32-bit indices, as SciPy's search takes them: else it copies them every search.
+        # 32-bit indices, as SciPy's search takes them (and the compiled search, one signature).
         self.weights = csr_array(
             (weights.data, weights.indices.astype(np.int32), weights.indptr.astype(np.int32)),
             shape=(size, size),
         )
         self._centres = list(zip(gx.ravel().tolist(), gy.ravel().tolist(), strict=True))
-        #: No path costs more than every edge once: a search this far finds any reachable cell.
-        self._costliest_m = float(w.sum()) + 1.0
+        self._searcher = Searcher(self.weights.indptr, self.weights.indices, self.weights.data)
 
     def node(self, point: XY) -> int:
         """Return the passable cell nearest to ``point`` (the first of equals, by index).
@@ -163,60 +162,22 @@ class TraversabilityGraph:
         """Return the centre of a node's cell, m."""
         return self._centres[node]
 
-    def search(self, source: int, limit: float = np.inf) -> tuple[Costs, Tree]:
-        """Return the costs from ``source`` to every node (inf beyond ``limit``) and each
-        node's predecessor on its cheapest path (negative for none).
-
-        A path costs at least its length, so a bounded search never leaves the square of
-        cells ``limit`` about the source: it runs on that square's graph alone, its nodes
-        and each node's edges in the whole graph's order, so that SciPy's search makes the
-        same steps and the same choices between equal costs, at the cost of the cells it
-        reaches instead of the whole graph's (each whole-graph search reads every edge).
-        """
-        size_i, size_j = self.passable.shape
-        half = math.floor(limit / self.step_m * (1 + 1e-9)) + 2 if math.isfinite(limit) else 0
-        if not half or (2 * half + 1) ** 2 > self.passable.size // 4:
-            costs, predecessors = dijkstra(
-                self.weights, indices=source, return_predecessors=True, limit=limit
-            )
-            return costs, predecessors
-        ci, cj = divmod(source, size_j)
-        i0, i1 = max(ci - half, 0), min(ci + half + 1, size_i)
-        j0, j1 = max(cj - half, 0), min(cj + half + 1, size_j)
-        nodes = (np.arange(i0, i1)[:, None] * size_j + np.arange(j0, j1)).ravel()  # ascending
-        indptr, indices = self.weights.indptr, self.weights.indices
-        starts, counts = indptr[nodes], indptr[nodes + 1] - indptr[nodes]
-        # Every edge of the square's nodes, in their rows' order; those that leave it dropped.
-        first = np.repeat(starts - np.cumsum(counts) + counts, counts)
-        edges = first + np.arange(int(counts.sum()))
-        ends_i, ends_j = np.divmod(indices[edges], size_j)
-        inside = (ends_i >= i0) & (ends_i < i1) & (ends_j >= j0) & (ends_j < j1)
-        rows = np.repeat(np.arange(nodes.size, dtype=np.int32), counts)[inside]
-        local = ((ends_i - i0) * (j1 - j0) + ends_j - j0)[inside].astype(np.int32)
-        indptr_local = np.zeros(nodes.size + 1, dtype=np.int32)
-        np.cumsum(np.bincount(rows, minlength=nodes.size), out=indptr_local[1:])
-        square = csr_array(
-            (self.weights.data[edges][inside], local, indptr_local), shape=(nodes.size,) * 2
-        )
-        origin = (ci - i0) * (j1 - j0) + cj - j0
-        near, tree = dijkstra(square, indices=origin, return_predecessors=True, limit=limit)
-        costs = np.full(self.weights.shape[0], np.inf)
-        costs[nodes] = near
-        predecessors = np.full(self.weights.shape[0], tree.dtype.type(-9999), dtype=tree.dtype)
-        predecessors[nodes] = np.where(tree >= 0, nodes[np.maximum(tree, 0)], tree)
-        return costs, predecessors
+    def search(self, source: int) -> tuple[Costs, Tree]:
+        """Return the costs from ``source`` to every node (inf where not reached) and each
+        node's predecessor on its cheapest path (negative for none): SciPy's ``dijkstra``
+        of :attr:`weights` to the bit (:mod:`.shortest`)."""
+        return self._searcher.whole(source)
 
     def way(self, start: XY, end: XY) -> tuple[XY, ...]:
         """Return the drivable way from ``start`` to ``end`` (m): through the cells of the
         cheapest path between their nearest passable cells, as the tour's legs go; the
-        straight line when no drivable path joins them. The search is bounded to what the
-        way needs (a limit from the straight distance, grown fourfold until it is found)."""
+        straight line when no drivable path joins them. The search stops at the end's
+        cell."""
         source, target = self.node(start), self.node(end)
-        first = 2.0 * math.dist(start, end) + 4.0 * self.step_m
-        costs, tree = self._grown_search(source, target, first, self._costliest_m)
-        if not np.isfinite(costs[target]):
+        found, nodes = self._searcher.nearest(source, np.array([target], dtype=np.int64))
+        if found < 0:
             return (start, end)
-        return self._through(start, end, tree_path(tree, target))
+        return self._through(start, end, nodes)
 
     def leg(self, start: tuple[str, XY], end: tuple[str, XY], nodes: Sequence[int]) -> Leg:
         """Return the leg from ``start`` to ``end`` (name, position) through the cells of
@@ -233,17 +194,14 @@ class TraversabilityGraph:
         """Return the legs of a greedy tour visiting every site, refilling at the lander.
 
         One search from the lander, over the whole graph, serves every leg to or from it.
-        From a site the search stops at a cost limit that grows fourfold until it takes in
-        a remaining site; the first limit is twice the straight distance to the nearest
-        one and two cells, the last the cost of going by the lander, so the nearest site by
-        cost is always found, and the search stays among the cells near the rover.
+        From a site the search stops at the cheapest remaining site (:mod:`.shortest`: the
+        vertices nearer than it are all it settles), the first of equals in ``sites``.
         """
         names = [name for name, _ in sites]
-        targets = np.array([self.node(xy) for _, xy in sites], dtype=int)
+        targets = np.array([self.node(xy) for _, xy in sites], dtype=np.int64)
         home = self.node(lander)
         from_lander, tree_array = self.search(home)
         lander_tree = tree_array.tolist()  # walked for every leg to or from the lander
-        target_xy = np.array([self.xy(int(n)) for n in targets]).reshape(-1, 2)
         left = np.ones(len(sites), dtype=bool)
         legs: list[Leg] = []
         at_lander = ("lander", lander)
@@ -254,50 +212,31 @@ class TraversabilityGraph:
                 back = tree_path(lander_tree, here_node)[::-1]
                 legs.append(self.leg(here, at_lander, back))
                 here, here_node, carried = at_lander, home, capacity
-            if here is at_lander:
-                costs, tree = from_lander, lander_tree
-            else:
-                costs, tree = self._nearby(here_node, targets[left], target_xy[left], from_lander)
             remaining = np.flatnonzero(left)
-            reached = costs[targets[remaining]]
-            if not np.isfinite(reached).any():
+            if here is at_lander:
+                found, path = _cheapest(from_lander, lander_tree, targets[remaining])
+            else:
+                found, path = self._searcher.nearest(here_node, targets[remaining])
+            if found < 0:
                 raise PlanningError(
                     f"receiver {names[remaining[0]]}: no drivable path from {here[0]}"
                 )
-            k = int(remaining[int(np.argmin(reached))])
+            k = int(remaining[found])
             left[k] = False
-            legs.append(self.leg(here, sites[k], tree_path(tree, int(targets[k]))))
+            legs.append(self.leg(here, sites[k], path))
             here, here_node = sites[k], int(targets[k])
             carried -= 1
         return legs
 
-    def _nearby(
-        self, source: int, targets: Nodes, target_xy: NDArray[np.float64], from_lander: Costs
-    ) -> tuple[Costs, Tree]:
-        """Return a search from ``source`` bounded to take in the cheapest of ``targets``
-        (cell centres ``target_xy``, m); ``from_lander`` are the costs from the lander."""
-        by_lander = from_lander[source] + from_lander[targets].min()
-        if not np.isfinite(by_lander):
-            return np.full(self.weights.shape[0], np.inf), np.full(self.weights.shape[0], -1)
-        x, y = self.xy(source)
-        straight = float(np.hypot(target_xy[:, 0] - x, target_xy[:, 1] - y).min())
-        # A path is no shorter than the straight line and climbing only adds to its cost:
-        # start a little beyond the nearest target's straight distance, and never search
-        # beyond the cost by the lander (with a margin for the sums' rounding).
-        ceiling = by_lander * (1 + 1e-9) + 1e-9
-        return self._grown_search(source, targets, 2.0 * straight + 2.0 * self.step_m, ceiling)
 
-    def _grown_search(
-        self, source: int, targets: Nodes | int, first: float, ceiling: float
-    ) -> tuple[Costs, Tree]:
-        """Return a search from ``source`` whose cost limit starts at ``first`` and grows
-        fourfold, up to ``ceiling``, until it takes in one of ``targets``."""
-        limit = min(ceiling, first)
-        while True:
-            costs, tree = self.search(source, limit)
-            if np.isfinite(costs[targets]).any() or limit >= ceiling:
-                return costs, tree
-            limit = min(ceiling, 4.0 * limit)
+def _cheapest(costs: Costs, tree: list[int], targets: Nodes) -> tuple[int, list[int]]:
+    """Return the index in ``targets`` of the first as cheap by ``costs`` as any (−1 if none
+    is reached) and the nodes of its path along ``tree`` (a search's predecessors)."""
+    reached = costs[targets]
+    if not np.isfinite(reached).any():
+        return -1, []
+    found = int(np.argmin(reached))
+    return found, tree_path(tree, int(targets[found]))
 
 
 def tree_path(predecessors: Tree | list[int], node: int) -> list[int]:
