@@ -14,6 +14,7 @@ process model may ask of the robot at plan time. Lengths in m, angles in rad.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -97,6 +98,7 @@ class Kinematics:
         for point in (self.face, self.nominal_tip):
             point.flags.writeable = False
         self._cache: dict[tuple[int, ...], Vector | None] = {}
+        self._turns: dict[bytes, tuple[Vector, tuple[int, ...]]] = {}
         self.ready: Vector | None = None  # a posture by tool pose is solved from zeros
         self.ready = self._posture(robot.ready, "ready")
         self.stowed = self._posture(robot.stowed, "stowed")
@@ -189,15 +191,13 @@ class Kinematics:
         px, py, pz = np.asarray(position, dtype=float).tolist()
         dx, dy, dz = px - x, py - y, pz - ground_z
         rx, ry, _ = rotate_z((dx, dy, dz), -yaw).tolist()
-        relative_orientation = quat_multiply(quat_conjugate(yaw_quaternion(yaw)), orientation)
-        if relative_orientation[3] < 0:
-            relative_orientation = -relative_orientation
+        relative_orientation, turned = self._turned(orientation, yaw)
         tx, ty, tz = np.asarray(point, dtype=float).tolist()
         key = (
             round(rx / IK_RESOLUTION_M),
             round(ry / IK_RESOLUTION_M),
             round(dz / IK_RESOLUTION_M),
-            *[round(v * 1e5) for v in relative_orientation.tolist()],
+            *turned,
             round(tx / IK_RESOLUTION_M),
             round(ty / IK_RESOLUTION_M),
             round(tz / IK_RESOLUTION_M),
@@ -207,6 +207,18 @@ class Kinematics:
                 np.asarray(point, dtype=float), np.array([rx, ry, dz]), relative_orientation
             )
         return self._cache[key]
+
+    def _turned(self, orientation: Vector, yaw: float) -> tuple[Vector, tuple[int, ...]]:
+        """Return a world orientation in the rover frame of a base heading ``yaw`` (rad),
+        its w kept non-negative, and its part of a reach's cache key; kept by the bits of
+        both (a base keeps its heading for several reaches)."""
+        bits = struct.pack("5d", yaw, *np.asarray(orientation, dtype=float).tolist())
+        if bits not in self._turns:
+            relative = quat_multiply(quat_conjugate(yaw_quaternion(yaw)), orientation)
+            if relative[3] < 0:
+                relative = -relative
+            self._turns[bits] = (relative, tuple(round(v * 1e5) for v in relative.tolist()))
+        return self._turns[bits]
 
     def rack_faces(self, base_pose: BasePose, ground_z: float, capacity: int) -> list[Vector]:
         """Return the docking faces of the rack's first ``capacity`` slots (world, m) for a
@@ -236,6 +248,8 @@ class RobotGeometry:
     rack_capacity: int | None = None
     #: The lander's beacon the rover can sight (its range is a plan-time limit), or None.
     beacon: Beacon | None = None
+    #: :func:`down` by the bits of the heading (a base keeps its heading for several steps).
+    _downs: dict[bytes, Vector] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def name(self) -> str:
@@ -252,7 +266,10 @@ class RobotGeometry:
 
     def down(self, yaw: float) -> Vector:
         """Return the flange-down orientation at a base heading (rad)."""
-        return down(yaw)
+        bits = struct.pack("d", yaw)
+        if bits not in self._downs:
+            self._downs[bits] = down(yaw)
+        return self._downs[bits].copy()
 
     def rack_faces(self, base_pose: BasePose) -> list[Vector]:
         """Return the docking faces of the rack's slots in use for a believed base pose."""
