@@ -16,9 +16,11 @@
 
 from __future__ import annotations
 
+import gc
 import itertools
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
@@ -221,7 +223,8 @@ class LegPatterns:
     def __init__(self, registry: Registry, objects: Mapping[str, str]) -> None:
         self.registry = registry
         self.objects = objects
-        self._actions: dict[tuple[str, ...], list[GroundedAction]] = {}
+        #: Per types of a leg's objects: its actions in placeholders and their names' formats.
+        self._actions: dict[tuple[str, ...], tuple[list[GroundedAction], list[str]]] = {}
         self._plans: dict[tuple[Any, ...], _PatternPlan] = {}
 
     def proposer(
@@ -237,9 +240,11 @@ class LegPatterns:
         if types not in self._actions:
             fixed = {o: self.objects[o] for o in (ROVER, LANDER) if o in self.objects}
             kinds = fixed | {to_role[o]: kind for o, kind in zip(roles, types, strict=True)}
-            self._actions[types] = leg_actions(self.registry, kinds, list(to_object), [])
-        actions = self._actions[types]
-        names = [_name(a, to_object) for a in actions]
+            placeholders = leg_actions(self.registry, kinds, list(to_object), [])
+            fields = {r: f"{{{i}}}" for i, r in enumerate(to_object)}
+            self._actions[types] = (placeholders, [_name_format(a, fields) for a in placeholders])
+        actions, formats = self._actions[types]
+        names = [f.format(*roles) for f in formats]
         by_name = dict(zip(names, actions, strict=True))
         order = tuple(sorted(range(len(names)), key=names.__getitem__))
         pattern = (types, _facts(state, to_role), _facts(goal, to_role), order)
@@ -269,11 +274,15 @@ def _facts(facts: frozenset[Fact], names: Mapping[str, str]) -> frozenset[Fact]:
     return frozenset([Fact(f.predicate, tuple([name(a, a) for a in f.args])) for f in facts])
 
 
-def _name(action: GroundedAction, names: Mapping[str, str]) -> str:
-    """Return the name ``action`` has with its objects renamed by ``names``, as
-    :attr:`GroundedAction.name` spells it."""
-    objects = ", ".join(names.get(o, o) for _, o in action.binding)
-    return f"{action.header.name}({objects})"
+def _name_format(action: GroundedAction, fields: Mapping[str, str]) -> str:
+    """Return the format string of the name ``action`` has with its objects named in
+    ``fields`` put in (``{0}``, …; others kept), as :attr:`GroundedAction.name` spells it."""
+
+    def literal(text: str) -> str:
+        return text.replace("{", "{{").replace("}", "}}")
+
+    objects = ", ".join(fields.get(o, literal(o)) for _, o in action.binding)
+    return f"{literal(action.header.name)}({objects})"
 
 
 def symbolic_problem(
@@ -490,6 +499,23 @@ def site_map(
     )
 
 
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Pause Python's cycle collector for the block, and restore it after.
+
+    Planning makes no reference cycles, but it allocates enough containers to set off the
+    collector's full passes, each over every object the imports made: 0.2–0.3 s of a
+    1 000-receiver plan (three passes), for nothing to collect.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def plan_network(
     layout: Layout,
     registry: Registry,
@@ -502,6 +528,17 @@ def plan_network(
     robot runtime); by default the layout's robot over its terrain and rack, with no
     simulator. ``terrain`` is the layout's (:func:`layout_terrain`), made here if not given.
     """
+    with collector_paused():
+        return _plan_network(layout, registry, robot, terrain)
+
+
+def _plan_network(
+    layout: Layout,
+    registry: Registry,
+    robot: Robot | RobotGeometry | None,
+    terrain: Terrain | None,
+) -> NetworkPlan:
+    """:func:`plan_network`'s work."""
     check_layout(layout)
     terrain = layout_terrain(layout) if terrain is None else terrain
     receivers = tuple(place_receiver(terrain, layout, r) for r in layout.receivers)

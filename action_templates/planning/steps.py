@@ -157,26 +157,37 @@ class StepPlanner:
     ) -> tuple[list[PlannedStep] | None, int, str]:
         """Depth-first over the steps' options; return (steps, -, -) or (None, index, why)."""
         deepest: list[Any] = [-1, "every option was tried"]  # the step failed deepest, why
-
-        def search(i: int, base: BasePose, known: Given) -> list[PlannedStep] | None:
-            if i == len(symbolic):
-                return []
-            action = symbolic[i]
-            feasibility = self.model(action.header.name).feasible(
-                self.situation(action, base, known)
-            )
-            name = action.name
-            tried = False  # the options are taken as they come: a lazy model checks no more
-            for option in feasibility.options:
-                if (name, option.key) in avoid:
-                    continue
-                tried = True
-                rest = search(i + 1, option.poses.get("base", base), known.plus(option.predicted))
-                if rest is not None:
-                    return [PlannedStep(action, option), *rest]
-            if not tried and i > deepest[0]:
-                deepest[:] = [i, feasibility.reason or "every option was tried"]
-            return None
-
-        steps = search(0, base_pose, given)
+        steps = self._search(symbolic, 0, base_pose, given, avoid, deepest)
         return steps, deepest[0], deepest[1]
+
+    def _search(
+        self,
+        symbolic: Sequence[GroundedAction],
+        i: int,
+        base: BasePose,
+        known: Given,
+        avoid: frozenset[tuple[str, Hashable]],
+        deepest: list[Any],
+    ) -> list[PlannedStep] | None:
+        """Return feasible steps for ``symbolic[i:]`` from ``base`` with ``known``, or None,
+        keeping in ``deepest`` the index of the step that failed deepest and why. (A
+        method, not a recursive closure: a closure that calls itself is a reference cycle
+        per leg, left to the cycle collector.)"""
+        if i == len(symbolic):
+            return []
+        action = symbolic[i]
+        feasibility = self.model(action.header.name).feasible(self.situation(action, base, known))
+        tried = False  # the options are taken as they come: a lazy model checks no more
+        for option in feasibility.options:
+            if avoid and (action.name, option.key) in avoid:
+                continue
+            tried = True
+            after = option.poses.get("base", base)
+            rest = self._search(
+                symbolic, i + 1, after, known.plus(option.predicted), avoid, deepest
+            )
+            if rest is not None:
+                return [PlannedStep(action, option), *rest]
+        if not tried and i > deepest[0]:
+            deepest[:] = [i, feasibility.reason or "every option was tried"]
+        return None
