@@ -3,6 +3,7 @@ had its own."""
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import numpy as np
@@ -70,3 +71,25 @@ def test_a_network_plans_the_same_as_with_a_search_for_every_leg(registry, monke
     assert expected.steps[-1].name == "drive_to(rover, site_R29, lander)"
     refills = [s.name for s in expected.steps if s.template == "refill_rack"]
     assert refills[4:8] == [f"refill_rack(rover, g{i}, lander)" for i in (10, 11, 12, 9)]
+
+
+def test_planning_pauses_the_cycle_collector_and_leaves_no_cycles(registry, monkeypatch):
+    """The collector is off while a network is planned and as it was after; the plan leaves
+    nothing for it to collect (its pause costs no memory)."""
+    plan_network(line(9), registry)  # the kernels loaded: what is left then is the plan's
+    seen = []
+    chain = planner.chain_templates
+    monkeypatch.setattr(
+        planner, "chain_templates", lambda *a: seen.append(gc.isenabled()) or chain(*a)
+    )
+    gc.collect()
+    assert gc.isenabled()
+    plan_network(line(9), registry)
+    assert seen == [False] and gc.isenabled()
+    try:
+        gc.disable()
+        plan_network(line(9), registry)
+        assert not gc.isenabled()
+        assert gc.collect() == 0
+    finally:
+        gc.enable()
