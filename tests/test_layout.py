@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -103,6 +104,29 @@ def test_a_layout_that_cannot_meet_its_distances_exits_3(tmp_path, capsys):
     assert "receiver G2" in err and "rock" in err and "no feasible point" in err
     with pytest.raises(PlanningError):
         plan_network(load_layout(path), load_registry())
+
+
+@pytest.mark.parametrize("given", list(itertools.product([False, True], repeat=4)))
+def test_a_receiver_is_placed_by_a_position_or_by_from_distance_and_bearing_alone(tmp_path, given):
+    """Of ``position``, ``from``, ``distance_m`` and ``bearing_deg``, a receiver gives the
+    first alone or the other three: every other choice is refused with one message."""
+    fields = {
+        "position": [10.0, 0.0],
+        "from": "thumper_start",
+        "distance_m": 3.0,
+        "bearing_deg": 90,
+    }
+    data = _apollo()
+    data["receivers"][0] = {
+        "name": "G1",
+        **{k: fields[k] for k, g in zip(fields, given, strict=True) if g},
+    }
+    path = _write(tmp_path, data)
+    if given in [(True, False, False, False), (False, True, True, True)]:
+        load_layout(path)
+        return
+    with pytest.raises(InputError, match=r"receivers\[0\]: .* is not a position \[x, y\] or a"):
+        load_layout(path)
 
 
 BROKEN = [
