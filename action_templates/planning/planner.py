@@ -505,7 +505,9 @@ def collector_paused() -> Iterator[None]:
 
     Planning makes no reference cycles, but it allocates enough containers to set off the
     collector's full passes, each over every object the imports made: 0.2–0.3 s of a
-    1 000-receiver plan (three passes), for nothing to collect.
+    1 000-receiver plan (three passes), for nothing to collect. The collector then looks
+    at the plan's objects once they are made (its young generations, ~0.1–0.2 s later in
+    the process): a ``plan`` command's process spends ~0.07 s less in it in all.
     """
     enabled = gc.isenabled()
     gc.disable()
