@@ -19,6 +19,10 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
+Costs = NDArray[np.float64]
+Index = NDArray[np.int32]
+#: A search's working arrays: stop, cost, predecessor, place, heap, reached.
+Work = tuple[NDArray[np.bool_], Costs, Index, Index, Index, Index]
 #: SciPy's predecessor of a vertex with none (the source, or one not reached).
 NO_PREDECESSOR = -9999
 #: A vertex's place in the heap when it has never been in it, and once it is settled.
@@ -26,20 +30,20 @@ _UNSEEN, _SETTLED = -1, -2
 
 
 @numba.njit(cache=True)
-def _before(cost, a, b):
+def _before(cost: Costs, a: int, b: int) -> bool:
     """Return whether vertex ``a`` is settled before ``b``: cheaper, or as cheap and higher."""
     return cost[a] < cost[b] or (cost[a] == cost[b] and a > b)
 
 
 @numba.njit(cache=True)
-def _put(heap, place, k, v):
+def _put(heap: Index, place: Index, k: int, v: int) -> None:
     """Put vertex ``v`` at the heap's entry ``k``."""
     heap[k] = v
     place[v] = k
 
 
 @numba.njit(cache=True)
-def _rise(heap, place, cost, k):
+def _rise(heap: Index, place: Index, cost: Costs, k: int) -> None:
     """Move the heap's entry at ``k`` up to where it belongs."""
     v = heap[k]
     while k > 0 and _before(cost, v, heap[(k - 1) // 2]):
@@ -49,7 +53,7 @@ def _rise(heap, place, cost, k):
 
 
 @numba.njit(cache=True)
-def _sink(heap, place, cost, size):
+def _sink(heap: Index, place: Index, cost: Costs, size: int) -> None:
     """Move the heap's root down to where it belongs among its first ``size`` entries."""
     k, v = 0, heap[0]
     while True:
@@ -64,7 +68,18 @@ def _sink(heap, place, cost, size):
 
 
 @numba.njit(cache=True)
-def settle(indptr, indices, weights, source, stop, cost, predecessor, place, heap, reached):
+def settle(
+    indptr: Index,
+    indices: Index,
+    weights: Costs,
+    source: int,
+    stop: NDArray[np.bool_],
+    cost: Costs,
+    predecessor: Index,
+    place: Index,
+    heap: Index,
+    reached: Index,
+) -> tuple[int, float]:
     """Search from ``source``; return how many vertices it gave a cost (listed in
     ``reached``) and the cost of the first ``stop`` vertex it settled (inf if none).
 
@@ -107,8 +122,18 @@ def settle(indptr, indices, weights, source, stop, cost, predecessor, place, hea
 
 @numba.njit(cache=True)
 def nearest(
-    indptr, indices, weights, source, targets, stop, cost, predecessor, place, heap, reached
-):
+    indptr: Index,
+    indices: Index,
+    weights: Costs,
+    source: int,
+    targets: NDArray[np.int64],
+    stop: NDArray[np.bool_],
+    cost: Costs,
+    predecessor: Index,
+    place: Index,
+    heap: Index,
+    reached: Index,
+) -> tuple[int, NDArray[np.int64]]:
     """Return the first of ``targets`` (its index in them, −1 if none is reached) as cheap
     to reach from ``source`` as any, and the vertices of its cheapest path from ``source``.
 
@@ -156,9 +181,9 @@ class Searcher:
     ) -> None:
         self.graph = (indptr, indices, weights)
         self.size = indptr.size - 1
-        self._work: tuple[NDArray, ...] | None = None
+        self._work: Work | None = None
 
-    def _fresh(self) -> tuple[NDArray, ...]:
+    def _fresh(self) -> Work:
         """Return new working arrays: stop, cost, predecessor, place, heap, reached."""
         n = self.size
         return (
@@ -182,5 +207,8 @@ class Searcher:
         any (−1 if none is reached) and the vertices of its cheapest path from ``source``."""
         if self._work is None:
             self._work = self._fresh()
-        found, path = nearest(*self.graph, source, targets, *self._work)
+        stop, cost, predecessor, place, heap, reached = self._work
+        found, path = nearest(
+            *self.graph, source, targets, stop, cost, predecessor, place, heap, reached
+        )
         return int(found), path.tolist()
