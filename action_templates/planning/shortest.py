@@ -21,6 +21,8 @@ from numpy.typing import NDArray
 
 Costs = NDArray[np.float64]
 Index = NDArray[np.int32]
+#: A graph's CSR arrays: row pointers, column indices, edge costs.
+Graph = tuple[Index, Index, Costs]
 #: A search's working arrays: stop, cost, predecessor, place, heap, reached.
 Work = tuple[NDArray[np.bool_], Costs, Index, Index, Index, Index]
 #: SciPy's predecessor of a vertex with none (the source, or one not reached).
@@ -68,19 +70,8 @@ def _sink(heap: Index, place: Index, cost: Costs, size: int) -> None:
 
 
 @numba.njit(cache=True)
-def settle(
-    indptr: Index,
-    indices: Index,
-    weights: Costs,
-    source: int,
-    stop: NDArray[np.bool_],
-    cost: Costs,
-    predecessor: Index,
-    place: Index,
-    heap: Index,
-    reached: Index,
-) -> tuple[int, float]:
-    """Search from ``source``; return how many vertices it gave a cost (listed in
+def settle(graph: Graph, source: int, work: Work) -> tuple[int, float]:
+    """Search ``graph`` from ``source``; return how many vertices it gave a cost (listed in
     ``reached``) and the cost of the first ``stop`` vertex it settled (inf if none).
 
     The search settles every vertex as cheap as that first ``stop`` vertex, or all it
@@ -88,6 +79,8 @@ def settle(
     :data:`NO_PREDECESSOR` and ``place`` all ``_UNSEEN``; ``heap`` and ``reached`` are as
     long as there are vertices (their contents do not matter).
     """
+    indptr, indices, weights = graph
+    stop, cost, predecessor, place, heap, reached = work
     cost[source] = 0.0
     _put(heap, place, 0, source)
     reached[0] = source
@@ -122,17 +115,7 @@ def settle(
 
 @numba.njit(cache=True)
 def nearest(
-    indptr: Index,
-    indices: Index,
-    weights: Costs,
-    source: int,
-    targets: NDArray[np.int64],
-    stop: NDArray[np.bool_],
-    cost: Costs,
-    predecessor: Index,
-    place: Index,
-    heap: Index,
-    reached: Index,
+    graph: Graph, source: int, targets: NDArray[np.int64], work: Work
 ) -> tuple[int, NDArray[np.int64]]:
     """Return the first of ``targets`` (its index in them, −1 if none is reached) as cheap
     to reach from ``source`` as any, and the vertices of its cheapest path from ``source``.
@@ -140,11 +123,10 @@ def nearest(
     The working arrays are as :func:`settle` takes them, and ``stop`` all False; they are
     left so.
     """
+    stop, cost, predecessor, place, _, reached = work
     for t in targets:
         stop[t] = True
-    count, stop_cost = settle(
-        indptr, indices, weights, source, stop, cost, predecessor, place, heap, reached
-    )
+    count, stop_cost = settle(graph, source, work)
     found = -1
     for i in range(targets.size):
         if cost[targets[i]] == stop_cost < np.inf:
@@ -198,17 +180,14 @@ class Searcher:
     def whole(self, source: int) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
         """Return the costs from ``source`` to every vertex (inf where not reached) and each
         vertex's predecessor on its cheapest path (:data:`NO_PREDECESSOR` for none)."""
-        stop, cost, predecessor, place, heap, reached = self._fresh()
-        settle(*self.graph, source, stop, cost, predecessor, place, heap, reached)
-        return cost, predecessor
+        work = self._fresh()
+        settle(self.graph, source, work)
+        return work[1], work[2]
 
     def nearest(self, source: int, targets: NDArray[np.int64]) -> tuple[int, list[int]]:
         """Return the index in ``targets`` of the first as cheap to reach from ``source`` as
         any (−1 if none is reached) and the vertices of its cheapest path from ``source``."""
         if self._work is None:
             self._work = self._fresh()
-        stop, cost, predecessor, place, heap, reached = self._work
-        found, path = nearest(
-            *self.graph, source, targets, stop, cost, predecessor, place, heap, reached
-        )
+        found, path = nearest(self.graph, source, targets, self._work)
         return int(found), path.tolist()
