@@ -15,7 +15,8 @@ the ``atexit`` handlers (rerun's shutdown, logging's, coverage's, ``weakref.fina
 and the flush of stdout and stderr — and ``os._exit``, skipping the teardown of every
 module and object: that cost a warm ``deploy-network`` about 0.6 s of CPU and a ``plan``
 0.3–0.5 s (loaded machine). It exits the ordinary way when another non-daemon thread still
-runs or stdout or stderr cannot be flushed (a reader gone, a stream closed).
+runs, stdout or stderr cannot be flushed (a reader gone, a stream closed), or a profiler or
+tracer is watching (``python -m cProfile``, whose results are written after the command).
 """
 
 import atexit
@@ -46,7 +47,10 @@ def run() -> None:
     """Run :func:`main` as the process and end it with its status (module doc)."""
     status = main()
     others = [t for t in threading.enumerate() if t is not threading.main_thread()]
-    if not any(t.is_alive() and not t.daemon for t in others):
+    # A profiler or tracer (``python -m cProfile -m action_templates``, coverage) writes
+    # its results after this returns: the ordinary exit then.
+    observed = sys.getprofile() is not None or sys.gettrace() is not None
+    if not observed and not any(t.is_alive() and not t.daemon for t in others):
         try:
             sys.stdout.flush()
             sys.stderr.flush()

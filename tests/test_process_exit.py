@@ -42,3 +42,11 @@ def test_run_waits_for_a_thread_that_still_runs_as_the_ordinary_exit_does():
     done = _started(thread)
     assert done.returncode == 2
     assert done.stdout.splitlines() == ["buffered, not flushed", "thread done", "atexit ran"]
+
+
+def test_a_profiled_command_exits_the_ordinary_way_so_the_profile_is_written(tmp_path):
+    profile = tmp_path / "plan.prof"
+    command = [sys.executable, "-m", "cProfile", "-o", str(profile), "-m", "action_templates"]
+    done = subprocess.run([*command, "plan", "no_such_layout.yaml"], capture_output=True)
+    assert b"no such file" in done.stderr  # cProfile itself ends with 0 after a SystemExit
+    assert profile.stat().st_size > 0
