@@ -189,9 +189,10 @@ def plan_document(plan: NetworkPlan, warnings: list[str]) -> dict[str, Any]:
     clockwise from north, degrees, as the layout gives bearings; None for a step that does
     not set it) and the warnings."""
     layout = plan.layout
+    receivers = {receiver.name: receiver for receiver in layout.receivers}
     sites = []
     for placed in plan.receivers:
-        receiver = next(r for r in layout.receivers if r.name == placed.name)
+        receiver = receivers[placed.name]
         sites.append(
             {
                 "receiver": placed.name,
