@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import nnls
 
 from .parameters import EmpiricalParameters
 
@@ -81,6 +80,8 @@ def fit_c1_c2(
     d, f = d[inside], f[inside]
     if d.size < 3 or np.unique(d).size < 2:
         raise ValueError(f"need at least 3 samples at 2 distinct depths d > 0, got {d.size}")
+    from scipy.optimize import nnls  # SciPy's optimize: 0.2-0.4 s to import, only for a fit
+
     x = np.column_stack([d * d, d])
     coef, _ = nnls(x, f)
     residual = f - x @ coef
@@ -129,6 +130,8 @@ def block_bootstrap_se(
     """
     if block_m <= 0 or resamples < 2:
         raise ValueError("block_m must be positive and resamples at least 2")
+    from scipy.optimize import nnls
+
     order = np.argsort(depth_m)
     d, f = depth_m[order], force_n[order]
     x = np.column_stack([d * d, d])

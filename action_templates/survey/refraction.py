@@ -47,10 +47,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import OptimizeResult, least_squares
+
+if TYPE_CHECKING:  # SciPy's optimize costs a command 0.4-0.9 s to import: where it fits
+    from scipy.optimize import OptimizeResult
 
 Vector = NDArray[np.float64]
 
@@ -353,6 +356,8 @@ def _fit(
         pick_part = np.where(used, (predicted - times) / sigmas, 0.0)
         prior_part = [r.T @ (positions[i] - priors[i]) for i, r in enumerate(roots)]
         return np.concatenate([pick_part, np.ravel(prior_part)])
+
+    from scipy.optimize import least_squares
 
     solution = least_squares(residuals, theta0, x_scale="jac")
     layer = dict(zip(keys, (float(v) for v in solution.x[: len(keys)]), strict=True))
