@@ -486,3 +486,34 @@ def test_a_joint_paths_torque_is_the_computed_torque_towards_its_point():
     held = controller.path_torque(state, start, zero, *minimum_jerk(np.inf, 1.0))
     np.testing.assert_array_equal(held, controller.torque(state, start, zero, zero))
     assert minimum_jerk(2.0, 1.0) == (0.5, 0.9375, 0.0)  # half way: half covered, fastest
+
+
+@pytest.mark.parametrize("name", ["state_space", "impedance_ff"])
+def test_a_fused_step_drives_the_arm_as_the_state_and_the_command_apart(docked, clay, name):
+    """Without a stop test the loop reads the arm's state and computes the command in one
+    compiled call (``compiled_step``); with one, apart: the same torques and path, bit for
+    bit."""
+    robot, _, start, q0 = docked
+    goal = start + np.array([0.004, 0.0, -0.01])
+    saved = robot.scene.world.save_state()
+    runs: list[list[list[float]]] = []
+    for stop_when in (None, lambda state: False):
+        robot.scene.world.restore_state(saved)
+        controller = make_controller(name, q0, clay[1], float(start[2]), robot.gains)
+        seen: list[list[float]] = []
+        runs.append(seen)
+
+        def watch(t, state, output, target, seen=seen) -> None:
+            seen.append([*state.packed, *output.torque, output.spring_z, output.feed_forward_z])
+
+        robot.motion.line(goal, DOWN, 0.05, controller, 0.1, watch, stop_when)
+    fused, apart = np.array(runs[0]), np.array(runs[1])
+    assert make_controller(name, q0, clay[1], float(start[2])).compiled_step(1e-3) is not None
+    assert np.abs(fused[-1, :3] - fused[0, :3]).max() > 0.01  # the joints moved
+    np.testing.assert_array_equal(fused, apart)
+
+
+def test_a_learning_feed_forward_takes_the_state_and_the_command_apart(clay):
+    """impedance_aff updates its θ from each state in Python: no fused step."""
+    controller = make_controller("impedance_aff", READY_POSTURE, clay[1], 0.0)
+    assert controller.compiled_step(1e-3) is None

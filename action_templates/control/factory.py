@@ -7,7 +7,7 @@ from .feed_forward import AdaptiveFeedForward, SoilFeedForward
 from .impedance import STEP_KERNEL, ImpedanceController, ImpedanceGains
 from .registry import Controller, ControllerError, ControllerInputs, ControllerKind, controller_kind
 from .state import Vector
-from .state_space import StateSpaceController
+from .state_space import FUSED_KERNEL, StateSpaceController
 
 
 def _state_space(inputs: ControllerInputs) -> StateSpaceController:
@@ -48,7 +48,7 @@ def _impedance_aff(inputs: ControllerInputs) -> ImpedanceController:
     return ImpedanceController(inputs.posture, inputs.gains or ImpedanceGains(), feed_forward)
 
 
-STATE_SPACE = ControllerKind(_state_space, takes_stiffness=False)
+STATE_SPACE = ControllerKind(_state_space, takes_stiffness=False, kernel=FUSED_KERNEL)
 IMPEDANCE = ControllerKind(_impedance, kernel=STEP_KERNEL)
 IMPEDANCE_FF = ControllerKind(_impedance_ff, takes_soil_law=True, kernel=STEP_KERNEL)
 IMPEDANCE_AFF = ControllerKind(_impedance_aff, takes_soil_law=True, kernel=STEP_KERNEL)

@@ -32,10 +32,11 @@ import numpy as np
 
 from ..soil.tabulated import TabulatedForce
 from .ahead import StepKernel
+from .chain import chain_terms_into
 from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward, feed_forward_z
 from .geometry import orientation_error
-from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
+from .state import CartesianTarget, CompiledStep, ControlOutput, RobotState, Vector, unpack
 
 
 @dataclass(frozen=True)
@@ -197,9 +198,46 @@ def impedance_torque(
     return spring[2], feed_z
 
 
+@numba.njit(cache=True, error_model="numpy")
+def impedance_step(
+    chain: Vector,
+    joints: Vector,
+    mount: Vector,
+    tool: Vector,
+    offset: Vector,
+    state: Vector,
+    target_position: Vector,
+    target_orientation: Vector,
+    target_velocity: Vector,
+    target_acceleration: Vector,
+    settings: Vector,
+    design: Vector,
+    torque_out: Vector,
+) -> tuple[float, float]:
+    """Write the packed arm state into ``state`` (:func:`~.chain.chain_terms_into`), then
+    :func:`impedance_torque` of it: one compiled call a step (:class:`~.state.CompiledStep`)
+    instead of two and the Python between them."""
+    chain_terms_into(chain, joints, mount, tool, offset, state)
+    return impedance_torque(
+        state,
+        target_position,
+        target_orientation,
+        target_velocity,
+        target_acceleration,
+        settings,
+        design,
+        torque_out,
+    )
+
+
+_ARRAY = numba.types.float64[::1]
 #: The kernel and the argument types :meth:`ImpedanceController.command` passes: eight
 #: C-contiguous float arrays.
-STEP_KERNEL = StepKernel(impedance_torque, (numba.types.float64[::1],) * 8)
+STEP_KERNEL = StepKernel(impedance_torque, (_ARRAY,) * 8)
+#: The fused kernel and the argument types the loop passes it
+#: (:meth:`ImpedanceController.compiled_step`): the chain's table, then twelve C-contiguous
+#: float arrays.
+FUSED_KERNEL = StepKernel(impedance_step, (numba.types.float64[:, ::1], *(_ARRAY,) * 12))
 
 
 @dataclass
@@ -239,6 +277,15 @@ class ImpedanceController:
         self._design.reset()
         if self.feed_forward is not None:
             self.feed_forward.reset()
+
+    def compiled_step(self, dt: float) -> CompiledStep | None:
+        """Return :meth:`command` fused with the arm's state (:func:`impedance_step`), or
+        None when the feed-forward learns (it updates θ in Python from each state, between
+        the state and the kernel)."""
+        del dt
+        if self._learns:
+            return None
+        return CompiledStep(impedance_step, (self._settings, self._design.workspace))
 
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""

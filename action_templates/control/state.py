@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numba
@@ -120,14 +120,37 @@ class RobotState:
         return self._part(7, self.dof * self.dof).reshape(self.dof, self.dof)
 
 
-@dataclass(frozen=True)
 class CartesianTarget:
-    """The desired tool pose, velocity and acceleration at one instant."""
+    """The desired tool pose, velocity and acceleration at one instant: ``position`` (m),
+    ``orientation`` (quaternion x, y, z, w), ``velocity`` (m/s), ``acceleration`` (m/s²;
+    both zero unless given). A plain class with slots, not a frozen dataclass: a line's
+    target is made every step, and a frozen dataclass's fields cost about 1 µs to set."""
 
-    position: Vector
-    orientation: Vector  # quaternion x, y, z, w
-    velocity: Vector = field(default_factory=lambda: np.zeros(3))
-    acceleration: Vector = field(default_factory=lambda: np.zeros(3))
+    __slots__ = ("acceleration", "orientation", "position", "velocity")
+
+    def __init__(
+        self,
+        position: Vector,
+        orientation: Vector,
+        velocity: Vector | None = None,
+        acceleration: Vector | None = None,
+    ) -> None:
+        self.position = position
+        self.orientation = orientation
+        self.velocity = np.zeros(3) if velocity is None else velocity
+        self.acceleration = np.zeros(3) if acceleration is None else acceleration
+
+
+class CompiledStep(NamedTuple):
+    """A controller's step fused with the arm's state into one compiled call, for a loop
+    that tests nothing between the two: ``kernel(chain, joints, mount, tool, offset,
+    packed, target_position, target_orientation, target_velocity, target_acceleration,
+    *arrays, torque)`` writes the packed arm state (:func:`~.chain.chain_terms_into`) and
+    the joint torques (N·m) and returns the spring's and the feed-forward's vertical
+    forces (N), as :class:`ControlOutput` holds them."""
+
+    kernel: Callable[..., tuple[float, float]]
+    arrays: tuple[Vector, ...]
 
 
 class ControlOutput(NamedTuple):

@@ -23,10 +23,12 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
+from .ahead import StepKernel
+from .chain import chain_terms_into
 from .damping import TaskInertia, design_parts, refresh_task_inertia, singular_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
-from .state import CartesianTarget, ControlOutput, RobotState, Vector, unpack
+from .state import CartesianTarget, CompiledStep, ControlOutput, RobotState, Vector, unpack
 
 
 @dataclass
@@ -50,6 +52,22 @@ class StateSpaceController:
         """Clear the integral of the pose error."""
         self._integral[:] = 0.0
         self._design.reset()
+
+    def compiled_step(self, dt: float) -> CompiledStep:
+        """Return :meth:`command` for steps of ``dt`` seconds fused with the arm's state
+        (:func:`state_space_step`; its scalars and the posture packed as
+        :func:`state_space_step` reads them, from the fields as they are now)."""
+        settings = np.array(
+            [
+                dt,
+                self.integral_limit,
+                self.bandwidth_rad_s,
+                self.nullspace_stiffness_nm_rad,
+                self.nullspace_damping_nms_rad,
+                *self.posture,
+            ]
+        )
+        return CompiledStep(state_space_step, (self._integral, self._design.workspace, settings))
 
     def command(self, state: RobotState, target: CartesianTarget, dt: float) -> ControlOutput:
         """Return the joint torques for one control step of ``dt`` seconds."""
@@ -131,3 +149,53 @@ def state_space_torque(
         torque_out,
     )
     return wrench[2]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def state_space_step(
+    chain: Vector,
+    joints: Vector,
+    mount: Vector,
+    tool: Vector,
+    offset: Vector,
+    state: Vector,
+    target_position: Vector,
+    target_orientation: Vector,
+    target_velocity: Vector,
+    target_acceleration: Vector,
+    integral: Vector,
+    design: Vector,
+    settings: Vector,
+    torque_out: Vector,
+) -> tuple[float, float]:
+    """Write the packed arm state into ``state`` (:func:`~.chain.chain_terms_into`), then
+    :func:`state_space_torque` of it, and return its vertical force (N) and no
+    feed-forward (0): one compiled call a step (:class:`~.state.CompiledStep`). ``settings``
+    hold dt (s), the integral's limit, the bandwidth (rad/s), the nullspace stiffness and
+    damping, then the posture (rad) (:meth:`StateSpaceController.compiled_step`)."""
+    chain_terms_into(chain, joints, mount, tool, offset, state)
+    spring_z = state_space_torque(
+        state,
+        target_position,
+        target_orientation,
+        target_velocity,
+        target_acceleration,
+        integral,
+        design,
+        settings[0],
+        settings[1],
+        settings[2],
+        settings[5:],
+        settings[3],
+        settings[4],
+        torque_out,
+    )
+    return spring_z, 0.0
+
+
+#: The fused kernel and the argument types the loop passes it
+#: (:meth:`StateSpaceController.compiled_step`): the chain's table, then thirteen
+#: C-contiguous float arrays.
+FUSED_KERNEL = StepKernel(
+    state_space_step, (numba.types.float64[:, ::1], *(numba.types.float64[::1],) * 13)
+)

@@ -18,8 +18,9 @@ from numpy.typing import NDArray
 
 from ..control.impedance import ImpedanceController, ImpedanceGains
 from ..control.joint import JointController, minimum_jerk
-from ..control.state import CartesianTarget, ControlOutput, RobotState
+from ..control.state import CartesianTarget, CompiledStep, ControlOutput, RobotState
 from ..control.trajectory import TrapezoidalMove
+from ..sim.arm import StateReader
 from ..sim.scene import DeploymentScene
 
 Vector = NDArray[np.float64]
@@ -45,6 +46,39 @@ class _JointPath:
         )
 
 
+def _fused_command(
+    reader: StateReader, compiled: CompiledStep
+) -> Callable[[CartesianTarget], tuple[RobotState, ControlOutput]]:
+    """Return a function that reads the arm's state and computes a controller's command
+    towards a target in one compiled call (:class:`~..control.state.CompiledStep`): what
+    ``reader.read()`` then ``command(state, target, dt)`` return, the same numbers."""
+    force, fill, dof, size, empty = reader.force, reader.fill, reader.dof, reader.size, np.empty
+    chain, joints, mount, tool, offset = reader.inputs
+    kernel, arrays = compiled
+
+    def command(target: CartesianTarget) -> tuple[RobotState, ControlOutput]:
+        tool_force = force()  # the wrist sensor first, then the joints, as the reader does
+        fill()
+        packed, torque = empty(size), empty(dof)
+        spring_z, feed_z = kernel(
+            chain,
+            joints,
+            mount,
+            tool,
+            offset,
+            packed,
+            target.position,
+            target.orientation,
+            target.velocity,
+            target.acceleration,
+            *arrays,
+            torque,
+        )
+        return RobotState(packed, dof, tool_force), ControlOutput(torque, feed_z, spring_z)
+
+    return command
+
+
 def _time_on_path(t: float) -> float:
     """Return a joint path's target at time ``t``: the time itself (:class:`_JointPath`)."""
     return t
@@ -56,7 +90,7 @@ class MotionLoop:
     def __init__(
         self,
         scene: DeploymentScene,
-        state_reader: Callable[[], Callable[[], RobotState]],
+        state_reader: Callable[[], StateReader],
         reach: Callable[[Vector, Vector], Vector | None],
         gains: ImpedanceGains,
         joint_controller: JointController | None = None,
@@ -85,14 +119,22 @@ class MotionLoop:
         timestep = self._scene.timestep_s
         # What every step calls, looked up once: nothing grasps, releases, starts the soil or
         # drives during a motion.
-        robot_state, command, step = self._state_reader(), controller.command, self._scene.stepper()
+        reader, step = self._state_reader(), self._scene.stepper()
+        fuse = getattr(controller, "compiled_step", None) if stop_when is None else None
+        compiled = None if fuse is None else fuse(timestep)
+        fused = None if compiled is None else _fused_command(reader, compiled)
+        robot_state, command = reader.read, controller.command
         for i in range(round(duration_s / timestep)):
             t = i * timestep
-            state = robot_state()
-            if stop_when is not None and stop_when(state):
-                return False
-            target = target_at(t)
-            output = command(state, target, timestep)
+            if fused is not None:  # nothing tested between the state and the command
+                target = target_at(t)
+                state, output = fused(target)
+            else:
+                state = robot_state()
+                if stop_when is not None and stop_when(state):
+                    return False
+                target = target_at(t)
+                output = command(state, target, timestep)
             step(output.torque)
             if on_step is not None:
                 on_step(t, state, output, target)
@@ -100,7 +142,7 @@ class MotionLoop:
 
     def idle(self, duration_s: float) -> None:
         """Hold the joints where they are (gravity compensation and joint damping) a while."""
-        q = self._state_reader()().q.copy()
+        q = self._state_reader().read().q.copy()
         # A path that never starts (s, ṡ, s̈ = 0 at every t): q_d = q, q̇_d = q̈_d = 0 exactly.
         hold = _JointPath(self.joint_controller, q, q, math.inf)
         self.follow(hold, _time_on_path, duration_s)
@@ -137,13 +179,14 @@ class MotionLoop:
         moves); the controller defaults to impedance with the robot's gains. Return False
         if ``stop_when(state)`` stopped the motion early.
         """
-        state = self._state_reader()()
+        state = self._state_reader().read()
         start = state.position
         if controller is None:
             controller = ImpedanceController(state.q, self.gains)
         distance = float(np.linalg.norm(goal - start))
         if distance < 1e-6:
-            hold = lambda t: CartesianTarget(goal, orientation)  # noqa: E731
+            still = CartesianTarget(goal, orientation)
+            hold = lambda t: still  # noqa: E731
             return self.follow(controller, hold, settle_s, on_step, stop_when)
         direction = (goal - start) / distance
         move = TrapezoidalMove(distance, speed_m_s, min(0.2, distance / speed_m_s / 3))

@@ -24,13 +24,14 @@ own stream (:mod:`..noise`). Lengths in m, angles in rad, forces in N, times in 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..control.state import RobotState
 from ..noise import generator, noise_streams
+from ..sim.arm import StateReader
 from ..sim.drive import Drive
 from ..sim.force_sensor import DEPLOYMENT_FORCE_SENSOR, ForceSensor, ForceSensorModel
 from ..sim.motion import MotionTape
@@ -150,9 +151,9 @@ class Robot:
     def robot_state(self) -> RobotState:
         """Return the controller's view of the arm at the tool point, in the believed world,
         with the wrist sensor's tared vertical force (0 with nothing held)."""
-        return self.state_reader()()
+        return self.state_reader().read()
 
-    def state_reader(self) -> Callable[[], RobotState]:
+    def state_reader(self) -> StateReader:
         """Return a function that reads :meth:`robot_state` now, each time it is called,
         for what is held now (its tool point, its sensor): what the 1 kHz loop takes once a
         motion (:meth:`.arm.Arm.state_reader`)."""

@@ -19,6 +19,7 @@ in N·m.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -53,6 +54,21 @@ _JOINT_KINDS = {
 }
 #: The force a position motor holds a joint outside the chain with, N or N·m.
 HOLD_FORCE = 50.0
+
+
+class StateReader(NamedTuple):
+    """What reads the arm's state (:meth:`Arm.state_reader`): ``read()`` returns it; a
+    compiled step does the same from the parts — ``force()`` (the wrist sensor, N, read
+    first), ``fill()`` (the joint angles and rates from PyBullet into ``inputs[1]``), then
+    :func:`~..control.chain.chain_terms_into` of ``inputs`` (chain, joints, mount, tool
+    point, offset) into a packed state of ``size`` numbers for ``dof`` joints."""
+
+    read: Callable[[], RobotState]
+    force: Callable[[], float]
+    fill: Callable[[], None]
+    inputs: tuple[Vector, Vector, Vector, Vector, Vector]
+    dof: int
+    size: int
 
 
 class Arm:
@@ -273,21 +289,23 @@ class Arm:
         ``offset`` (m) is subtracted from the tool position (the odometry error, so that the
         state is in the believed world); ``tool_force_z`` is the wrist sensor's reading (N).
         """
-        return self.state_reader(tool_point_link, offset, lambda: tool_force_z)()
+        return self.state_reader(tool_point_link, offset, lambda: tool_force_z).read()
 
     def state_reader(
         self,
         tool_point_link: Vector,
         offset: Vector | None = None,
         tool_force_z: Callable[[], float] | None = None,
-    ) -> Callable[[], RobotState]:
-        """Return a function that reads :meth:`robot_state` now, each time it is called.
+    ) -> StateReader:
+        """Return what reads :meth:`robot_state` now, each time it is called.
 
         What a reading needs is looked up once, here (the 1 kHz loop takes one reader a
         motion: an attribute looked up costs every step); the arrays are read where they
         stand, so a rover moved (:meth:`place`), a payload declared (:meth:`set_payload`) or
         an offset changed in place shows in the next reading. ``tool_force_z`` reads the
-        wrist sensor (N; 0 without it), before the joints, as :meth:`robot_state` did.
+        wrist sensor (N; 0 without it), before the joints, as :meth:`robot_state` did. The
+        tool point is copied into a writable array (a read-only one, as a held spike's tip
+        is, would be another numba type: a second compile of the chain's kernel).
         """
         body, joints, client, get_states = (
             self.body,
@@ -297,20 +315,25 @@ class Arm:
         )
         buffer, dof, size = self._joints, self._dof, self._state_size
         chain, mount, empty = self._chain, self._mount, np.empty
-        offset = ORIGIN if offset is None else offset
+        tool = np.array(tool_point_link, dtype=np.float64)
+        offset = np.zeros(3) if offset is None else offset
+        force = (lambda: 0.0) if tool_force_z is None else tool_force_z
 
-        def read() -> RobotState:
-            force = 0.0 if tool_force_z is None else tool_force_z()
+        def fill() -> None:
             # The client by position: a keyword costs 0.1 µs, and this runs every millisecond.
             states = get_states(body, joints, client)
             for i, joint in enumerate(states):  # filled in place: 0.35 µs less than an array
                 buffer[i] = joint[0]  # built from lists (the kernel copies it)
                 buffer[dof + i] = joint[1]
-            packed = empty(size)  # the state's own; filled by the kernel
-            chain_terms_into(chain, buffer, mount, tool_point_link, offset, packed)
-            return RobotState(packed, dof, force)
 
-        return read
+        def read() -> RobotState:
+            tool_force = force()
+            fill()
+            packed = empty(size)  # the state's own; filled by the kernel
+            chain_terms_into(chain, buffer, mount, tool, offset, packed)
+            return RobotState(packed, dof, tool_force)
+
+        return StateReader(read, force, fill, (chain, buffer, mount, tool, offset), dof, size)
 
     def apply_torque(self, torque: Vector) -> None:
         """Command joint torques (N·m), clipped to the joints' limits, for the next step."""
