@@ -36,7 +36,15 @@ from .chain import chain_terms_into
 from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward, feed_forward_z
 from .geometry import orientation_error
-from .state import CartesianTarget, CompiledStep, ControlOutput, RobotState, Vector, unpack
+from .state import (
+    CartesianTarget,
+    CompiledStep,
+    ControlOutput,
+    RobotState,
+    Vector,
+    clip_torque,
+    unpack,
+)
 
 
 @dataclass(frozen=True)
@@ -213,12 +221,15 @@ def impedance_step(
     settings: Vector,
     design: Vector,
     torque_out: Vector,
+    limits: Vector,
+    clipped: Vector,
 ) -> tuple[float, float]:
     """Write the packed arm state into ``state`` (:func:`~.chain.chain_terms_into`), then
-    :func:`impedance_torque` of it: one compiled call a step (:class:`~.state.CompiledStep`)
-    instead of two and the Python between them."""
+    :func:`impedance_torque` of it and the torques clipped to ±``limits`` into ``clipped``
+    (:func:`~.state.clip_torque`): one compiled call a step (:class:`~.state.CompiledStep`)
+    instead of three and the Python between them."""
     chain_terms_into(chain, joints, mount, tool, offset, state)
-    return impedance_torque(
+    forces = impedance_torque(
         state,
         target_position,
         target_orientation,
@@ -228,6 +239,8 @@ def impedance_step(
         design,
         torque_out,
     )
+    clip_torque(torque_out, limits, clipped)
+    return forces
 
 
 _ARRAY = numba.types.float64[::1]
@@ -235,9 +248,9 @@ _ARRAY = numba.types.float64[::1]
 #: C-contiguous float arrays.
 STEP_KERNEL = StepKernel(impedance_torque, (_ARRAY,) * 8)
 #: The fused kernel and the argument types the loop passes it
-#: (:meth:`ImpedanceController.compiled_step`): the chain's table, then twelve C-contiguous
+#: (:meth:`ImpedanceController.compiled_step`): the chain's table, then 14 C-contiguous
 #: float arrays.
-FUSED_KERNEL = StepKernel(impedance_step, (numba.types.float64[:, ::1], *(_ARRAY,) * 12))
+FUSED_KERNEL = StepKernel(impedance_step, (numba.types.float64[:, ::1], *(_ARRAY,) * 14))
 
 
 @dataclass

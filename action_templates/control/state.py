@@ -47,6 +47,16 @@ def unpack(
     )
 
 
+@numba.njit(cache=True, error_model="numpy")
+def clip_torque(torque: Vector, limits: Vector, out: Vector) -> None:
+    """Fill ``out`` with ``torque`` clipped to ±``limits`` (N·m), as ``np.clip`` does (a NaN
+    stays NaN). Compiled, and returning nothing (a returned array costs numba a Python call
+    to box it): numpy's clip took about 2 µs of the 1 kHz loop."""
+    for i in range(torque.size):
+        value, limit = torque[i], limits[i]
+        out[i] = -limit if value < -limit else (limit if value > limit else value)
+
+
 _layout = functools.cache(state_layout)  # the Python side's lookup, without a dispatch
 
 
@@ -145,9 +155,10 @@ class CompiledStep(NamedTuple):
     """A controller's step fused with the arm's state into one compiled call, for a loop
     that tests nothing between the two: ``kernel(chain, joints, mount, tool, offset,
     packed, target_position, target_orientation, target_velocity, target_acceleration,
-    *arrays, torque)`` writes the packed arm state (:func:`~.chain.chain_terms_into`) and
-    the joint torques (N·m) and returns the spring's and the feed-forward's vertical
-    forces (N), as :class:`ControlOutput` holds them."""
+    *arrays, torque, limits, clipped)`` writes the packed arm state
+    (:func:`~.chain.chain_terms_into`), the joint torques (N·m) and them clipped to
+    ±``limits`` (:func:`clip_torque`), and returns the spring's and the feed-forward's
+    vertical forces (N), as :class:`ControlOutput` holds them."""
 
     kernel: Callable[..., tuple[float, float]]
     arrays: tuple[Vector, ...]

@@ -28,7 +28,15 @@ from .chain import chain_terms_into
 from .damping import TaskInertia, design_parts, refresh_task_inertia, singular_inertia
 from .geometry import orientation_error
 from .impedance import task_torque
-from .state import CartesianTarget, CompiledStep, ControlOutput, RobotState, Vector, unpack
+from .state import (
+    CartesianTarget,
+    CompiledStep,
+    ControlOutput,
+    RobotState,
+    Vector,
+    clip_torque,
+    unpack,
+)
 
 
 @dataclass
@@ -167,9 +175,12 @@ def state_space_step(
     design: Vector,
     settings: Vector,
     torque_out: Vector,
+    limits: Vector,
+    clipped: Vector,
 ) -> tuple[float, float]:
     """Write the packed arm state into ``state`` (:func:`~.chain.chain_terms_into`), then
-    :func:`state_space_torque` of it, and return its vertical force (N) and no
+    :func:`state_space_torque` of it and the torques clipped to ±``limits`` into
+    ``clipped`` (:func:`~.state.clip_torque`), and return its vertical force (N) and no
     feed-forward (0): one compiled call a step (:class:`~.state.CompiledStep`). ``settings``
     hold dt (s), the integral's limit, the bandwidth (rad/s), the nullspace stiffness and
     damping, then the posture (rad) (:meth:`StateSpaceController.compiled_step`)."""
@@ -190,12 +201,13 @@ def state_space_step(
         settings[4],
         torque_out,
     )
+    clip_torque(torque_out, limits, clipped)
     return spring_z, 0.0
 
 
 #: The fused kernel and the argument types the loop passes it
-#: (:meth:`StateSpaceController.compiled_step`): the chain's table, then thirteen
+#: (:meth:`StateSpaceController.compiled_step`): the chain's table, then 15
 #: C-contiguous float arrays.
 FUSED_KERNEL = StepKernel(
-    state_space_step, (numba.types.float64[:, ::1], *(numba.types.float64[::1],) * 13)
+    state_space_step, (numba.types.float64[:, ::1], *(numba.types.float64[::1],) * 15)
 )

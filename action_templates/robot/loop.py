@@ -47,36 +47,44 @@ class _JointPath:
 
 
 def _fused_command(
-    reader: StateReader, compiled: CompiledStep
-) -> Callable[[CartesianTarget], tuple[RobotState, ControlOutput]]:
+    reader: StateReader, compiled: CompiledStep, limits: Vector, observed: bool
+) -> tuple[Callable[[CartesianTarget], tuple[RobotState, ControlOutput] | None], Vector]:
     """Return a function that reads the arm's state and computes a controller's command
-    towards a target in one compiled call (:class:`~..control.state.CompiledStep`): what
-    ``reader.read()`` then ``command(state, target, dt)`` return, the same numbers."""
+    towards a target in one compiled call (:class:`~..control.state.CompiledStep`), and
+    the array it leaves the torques clipped to ±``limits`` in (N·m). The function returns
+    the state and the command, the numbers ``reader.read()`` and ``command(state, target,
+    dt)`` give, when ``observed``; else None, and the state and the torques are written
+    into arrays reused each step (nothing keeps them)."""
     force, fill, dof, size, empty = reader.force, reader.fill, reader.dof, reader.size, np.empty
     chain, joints, mount, tool, offset = reader.inputs
     kernel, arrays = compiled
+    packed, torque, clipped = np.empty(size), np.empty(dof), np.empty(dof)
 
-    def command(target: CartesianTarget) -> tuple[RobotState, ControlOutput]:
+    def command(target: CartesianTarget) -> tuple[RobotState, ControlOutput] | None:
         tool_force = force()  # the wrist sensor first, then the joints, as the reader does
         fill()
-        packed, torque = empty(size), empty(dof)
+        state, torques = (empty(size), empty(dof)) if observed else (packed, torque)
         spring_z, feed_z = kernel(
             chain,
             joints,
             mount,
             tool,
             offset,
-            packed,
+            state,
             target.position,
             target.orientation,
             target.velocity,
             target.acceleration,
             *arrays,
-            torque,
+            torques,
+            limits,
+            clipped,
         )
-        return RobotState(packed, dof, tool_force), ControlOutput(torque, feed_z, spring_z)
+        if not observed:
+            return None
+        return RobotState(state, dof, tool_force), ControlOutput(torques, feed_z, spring_z)
 
-    return command
+    return command, clipped
 
 
 def _time_on_path(t: float) -> float:
@@ -119,22 +127,28 @@ class MotionLoop:
         timestep = self._scene.timestep_s
         # What every step calls, looked up once: nothing grasps, releases, starts the soil or
         # drives during a motion.
-        reader, step = self._state_reader(), self._scene.stepper()
+        reader = self._state_reader()
         fuse = getattr(controller, "compiled_step", None) if stop_when is None else None
         compiled = None if fuse is None else fuse(timestep)
-        fused = None if compiled is None else _fused_command(reader, compiled)
+        step = self._scene.stepper(clipped=compiled is not None)
+        if compiled is not None:  # nothing tested between the state and the command
+            limits = self._scene.arm.torque_limits_nm
+            fused, clipped = _fused_command(reader, compiled, limits, on_step is not None)
         robot_state, command = reader.read, controller.command
         for i in range(round(duration_s / timestep)):
             t = i * timestep
-            if fused is not None:  # nothing tested between the state and the command
+            if compiled is not None:
                 target = target_at(t)
-                state, output = fused(target)
-            else:
-                state = robot_state()
-                if stop_when is not None and stop_when(state):
-                    return False
-                target = target_at(t)
-                output = command(state, target, timestep)
+                seen = fused(target)
+                step(clipped)
+                if on_step is not None and seen is not None:
+                    on_step(t, *seen, target)
+                continue
+            state = robot_state()
+            if stop_when is not None and stop_when(state):
+                return False
+            target = target_at(t)
+            output = command(state, target, timestep)
             step(output.torque)
             if on_step is not None:
                 on_step(t, state, output, target)

@@ -21,7 +21,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -36,7 +35,7 @@ from ..control.chain import (
     chain_terms_into,
 )
 from ..control.geometry import matrix_to_quat
-from ..control.state import RobotState, state_size
+from ..control.state import RobotState, clip_torque, state_size
 from ..description.robot import RobotDescription
 from ..description.urdf import Inertial, Joint, KinematicTree
 from .bullet import pybullet
@@ -339,36 +338,31 @@ class Arm:
         """Command joint torques (N·m), clipped to the joints' limits, for the next step."""
         self.torque_command()(torque)
 
-    def torque_command(self) -> Callable[[Vector], None]:
-        """Return a function that does :meth:`apply_torque`, its lookups made once.
+    def torque_command(self, clipped: bool = False) -> Callable[[Vector], None]:
+        """Return a function that does :meth:`apply_torque`, its lookups made once; with
+        ``clipped``, one that sends torques clipped already (a fused control step clips them
+        in its compiled call: :class:`~..control.state.CompiledStep`).
 
         Every argument of PyBullet's call by position: its keywords cost 0.45 µs a call. The
         target positions and velocities it then takes (zeros) and the gains (zeros) are not
         read in torque control (the arm moves as under the ``forces=`` call, bit for bit:
         tests/test_sim.py)."""
         body, joints, client, mode = self.body, self.joints, self.client, pybullet.TORQUE_CONTROL
-        clipped, limits, command = (
+        out, limits, command = (
             self._torque,
             self.torque_limits_nm,
             pybullet.setJointMotorControlArray,
         )
         unread = [0.0] * self._dof
 
+        def send(torque: Vector) -> None:
+            command(body, joints, mode, unread, unread, torque.tolist(), unread, unread, client)
+
         def apply(torque: Vector) -> None:
-            clip_torque(torque, limits, clipped)
-            command(body, joints, mode, unread, unread, clipped.tolist(), unread, unread, client)
+            clip_torque(torque, limits, out)
+            command(body, joints, mode, unread, unread, out.tolist(), unread, unread, client)
 
-        return apply
-
-
-@numba.njit(cache=True, error_model="numpy")
-def clip_torque(torque: Vector, limits: Vector, out: Vector) -> None:
-    """Fill ``out`` with ``torque`` clipped to ±``limits`` (N·m), as ``np.clip`` does (a NaN
-    stays NaN). Compiled, and returning nothing (a returned array costs numba a Python call
-    to box it): numpy's clip took about 2 µs of the 1 kHz loop."""
-    for i in range(torque.size):
-        value, limit = torque[i], limits[i]
-        out[i] = -limit if value < -limit else (limit if value > limit else value)
+        return send if clipped else apply
 
 
 def _matrix(quaternion) -> Vector:

@@ -172,14 +172,15 @@ class DeploymentScene:
         """Let every soil plant act, apply ``torque`` to the arm and advance one step."""
         self.stepper()(torque)
 
-    def stepper(self) -> Callable[[Vector], None]:
+    def stepper(self, clipped: bool = False) -> Callable[[Vector], None]:
         """Return a function that does :meth:`step`, what it needs looked up once: the soil
-        plants acting now, the arm's torque command (:meth:`.arm.Arm.torque_command`), the
-        world's step. The 1 kHz loop takes one a motion (nothing starts or stops a plant,
-        freezes or thaws a geophone during one); a tape attached is looked for every step."""
+        plants acting now, the arm's torque command (:meth:`.arm.Arm.torque_command`; with
+        ``clipped``, one for torques clipped already), the world's step. The 1 kHz loop
+        takes one a motion (nothing starts or stops a plant, freezes or thaws a geophone
+        during one); a tape attached is looked for every step."""
         plants = tuple(plant.stepper() for plant in self.plants.values())
         apply_torque, advance, timestep = (
-            self.arm.torque_command(),
+            self.arm.torque_command(clipped),
             self.world.step,
             self.timestep_s,
         )
