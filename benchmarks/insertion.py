@@ -4,13 +4,14 @@ the same scene, and the real-time factor of one insertion.
     python benchmarks/insertion.py [--steps N] [--rounds R]
 
 Like for like: every timing starts from the same saved simulator state (the arm holding the
-geophone with its tip in the soil), and the four — state_space, impedance_ff, the floor,
-bare — are interleaved over ``R`` rounds of N / R steps, so drift of the machine's speed
-falls on all of them. The floor is the PyBullet calls a step must make from Python, with
-nothing computed: what no Python loop can go below. Prints ratios measured in this one run
-(each step over bare and over the floor, and the µs it adds to the floor), by the wall
-clock and by the thread's CPU time (which leaves out the waits of a shared machine); nothing
-is asserted.
+geophone with its tip in the soil), and the five — state_space, impedance_ff, impedance_ff
+with an observer of each step (as the insert template records one: the loop then keeps
+each step's state and command), the floor, bare — are interleaved over ``R`` rounds of
+N / R steps, so drift of the machine's speed falls on all of them. The floor is the
+PyBullet calls a step must make from Python, with nothing computed: what no Python loop can
+go below. Prints ratios measured in this one run (each step over bare and over the floor,
+and the µs it adds to the floor), by the wall clock and by the thread's CPU time (which
+leaves out the waits of a shared machine); nothing is asserted.
 """
 
 from __future__ import annotations
@@ -108,7 +109,12 @@ def main() -> None:
             robot.motion.follow(controller, lambda t: target, robot.scene.timestep_s)
             first[name] = time.perf_counter() - began
         clocks = {"wall": time.perf_counter, "CPU": time.thread_time}
-        totals = {clock: dict.fromkeys([*names, "floor", "bare"], 0.0) for clock in clocks}
+        # A motion something observes step by step (the insert template records each step)
+        # keeps every step's state and command: the loop allocates them; unobserved, it
+        # reuses its arrays. The observer here does nothing.
+        observed = "impedance_ff observed"
+        steppers = (*names, observed)
+        totals = {clock: dict.fromkeys([*steppers, "floor", "bare"], 0.0) for clock in clocks}
 
         def timed(name: str, run, *arguments) -> None:
             began = {clock: read() for clock, read in clocks.items()}
@@ -121,6 +127,9 @@ def main() -> None:
         def hold(t: float) -> CartesianTarget:
             return target
 
+        def ignore(t: float, state, output, target) -> None:
+            """Observe a step and keep nothing."""
+
         def bare_steps(steps: int) -> None:
             for _ in range(steps):
                 pybullet.stepSimulation(world.client)
@@ -130,6 +139,9 @@ def main() -> None:
                 world.restore_state(saved)
                 controller = make_controller(name, q0, law, float(start[2]), robot.gains)
                 timed(name, robot.motion.follow, controller, hold, duration)
+            world.restore_state(saved)
+            controller = make_controller("impedance_ff", q0, law, float(start[2]), robot.gains)
+            timed(observed, robot.motion.follow, controller, hold, duration, ignore)
             world.restore_state(saved)
             timed("floor", floor, per_round)
             world.restore_state(saved)
@@ -146,7 +158,7 @@ def main() -> None:
         bare = measured["bare"] / steps
         floor_step = measured["floor"] / steps
         print(f"{clock}: bare stepSimulation (arm + docked geophone): {bare * 1e6:8.1f} µs")
-        for name in (*names, "floor"):
+        for name in (*steppers, "floor"):
             step = measured[name] / steps
             label = "the PyBullet calls alone" if name == "floor" else "control step incl. plant"
             line = f"{name:>13} {label:>24}: {step * 1e6:8.1f} µs = {step / bare:6.2f} × bare"
