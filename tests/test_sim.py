@@ -14,6 +14,7 @@ from action_templates.description.robot import resolve_robot
 from action_templates.experiment.insertion import InsertionSettings, bench_robot, run_insertion
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from action_templates.robot.kinematics import DOWN, Kinematics
+from action_templates.robot.loop import _JointPath, _time_on_path
 from action_templates.sim.arm import Arm, clip_torque
 from action_templates.sim.camera import render_rgb
 from action_templates.sim.world import World
@@ -517,3 +518,25 @@ def test_a_learning_feed_forward_takes_the_state_and_the_command_apart(clay):
     """impedance_aff updates its θ from each state in Python: no fused step."""
     controller = make_controller("impedance_aff", READY_POSTURE, clay[1], 0.0)
     assert controller.compiled_step(1e-3) is None
+
+
+def test_a_fused_joint_move_drives_the_arm_as_the_path_and_the_reading_apart(docked):
+    """A joint move's step (minimum-jerk path, computed torque, clip) fused with the arm's
+    state gives the numbers of the state read and the path's command apart, bit for bit."""
+    robot, _, _, q0 = docked
+    goal = q0 + np.array([0.2, -0.1, 0.1, 0.15, -0.2, 0.1, 0.3])
+    saved = robot.scene.world.save_state()
+    runs: list[list[list[float]]] = []
+    for stop_when in (None, lambda state: False):
+        robot.scene.world.restore_state(saved)
+        path = _JointPath(robot.motion.joint_controller, q0.copy(), goal, 0.3)
+        seen: list[list[float]] = []
+        runs.append(seen)
+
+        def watch(t, state, output, target, seen=seen) -> None:
+            seen.append([*state.packed, *output.torque])
+
+        robot.motion.follow(path, _time_on_path, 0.4, watch, stop_when)
+    fused, apart = np.array(runs[0]), np.array(runs[1])
+    assert np.abs(fused[-1, :7] - q0).max() > 0.1  # the joints moved
+    np.testing.assert_array_equal(fused, apart)

@@ -71,19 +71,15 @@ class StepKernel:
 def deployment_kernels(controller: str) -> list[StepKernel]:
     """Return the kernels a deployment with ``controller`` compiles once its robot moves
     (those not compiled by then: the planner compiles the rest), in the order it calls
-    them: the arm's state (:meth:`~..sim.arm.Arm.state_reader`; the contact search's and
-    the joint moves'), the joint-space path, a line's step with the default impedance
-    fused with the arm's state (:func:`~.impedance.impedance_step`), the controller's
-    step kernel."""
+    them: the arm's state (:meth:`~..sim.arm.Arm.state_reader`; the contact search's), a
+    joint move's step (:func:`~.joint.joint_step`), a line's step with the default
+    impedance (:func:`~.impedance.impedance_step`), the controller's step kernel."""
+    from . import impedance, joint
     from .chain import chain_terms_into
-    from .impedance import FUSED_KERNEL
-    from .joint import path_torque
     from .registry import controller_kind
 
-    array = numba.types.float64[::1]
-    arm_state = (numba.types.float64[:, ::1], *(array,) * 5)
-    path = (array, array, array, *(numba.float64,) * 4, array)
-    found = [StepKernel(chain_terms_into, arm_state), StepKernel(path_torque, path), FUSED_KERNEL]
+    arm_state = (numba.types.float64[:, ::1], *(numba.types.float64[::1],) * 5)
+    found = [StepKernel(chain_terms_into, arm_state), joint.FUSED_KERNEL, impedance.FUSED_KERNEL]
     step = controller_kind(controller).kernel
     return found if step is None or step in found else [*found, step]
 

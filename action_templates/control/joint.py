@@ -7,7 +7,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .state import RobotState, Vector, unpack
+from .ahead import StepKernel
+from .chain import chain_terms_into
+from .state import RobotState, Vector, clip_torque, unpack
 
 
 def minimum_jerk(duration_s: float, t: float) -> tuple[float, float, float]:
@@ -56,6 +58,43 @@ def path_torque(
     torque = computed_torque(state, start + s * delta, ds * delta, dds * delta, bandwidth)
     for k in range(torque.size):  # an element loop: a slice assignment compiles numba's message
         torque_out[k] = torque[k]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def joint_step(
+    chain: Vector,
+    joints: Vector,
+    mount: Vector,
+    tool: Vector,
+    offset: Vector,
+    state: Vector,
+    s: float,
+    ds: float,
+    dds: float,
+    start: Vector,
+    delta: Vector,
+    bandwidth: Vector,
+    torque_out: Vector,
+    limits: Vector,
+    clipped: Vector,
+) -> tuple[float, float]:
+    """Write the packed arm state into ``state`` (:func:`~.chain.chain_terms_into`), then
+    :func:`path_torque` of it at the path's point s, ṡ, s̈ with the bandwidth
+    ``bandwidth[0]`` (rad/s), and the torques clipped to ±``limits`` into ``clipped``
+    (:func:`~.state.clip_torque`); return no spring and no feed-forward force (0, 0): one
+    compiled call a step (:class:`~.state.CompiledStep`)."""
+    chain_terms_into(chain, joints, mount, tool, offset, state)
+    path_torque(state, start, delta, s, ds, dds, bandwidth[0], torque_out)
+    clip_torque(torque_out, limits, clipped)
+    return 0.0, 0.0
+
+
+_ARRAY = numba.types.float64[::1]
+#: The fused kernel and the argument types the loop passes it (a joint move's step).
+FUSED_KERNEL = StepKernel(
+    joint_step,
+    (numba.types.float64[:, ::1], *(_ARRAY,) * 5, *(numba.float64,) * 3, *(_ARRAY,) * 6),
+)
 
 
 @numba.njit(cache=True, error_model="numpy")

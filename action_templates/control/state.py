@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -154,14 +154,16 @@ class CartesianTarget:
 class CompiledStep(NamedTuple):
     """A controller's step fused with the arm's state into one compiled call, for a loop
     that tests nothing between the two: ``kernel(chain, joints, mount, tool, offset,
-    packed, target_position, target_orientation, target_velocity, target_acceleration,
-    *arrays, torque, limits, clipped)`` writes the packed arm state
+    packed, *targets, *arrays, torque, limits, clipped)`` writes the packed arm state
     (:func:`~.chain.chain_terms_into`), the joint torques (N·m) and them clipped to
     ±``limits`` (:func:`clip_torque`), and returns the spring's and the feed-forward's
-    vertical forces (N), as :class:`ControlOutput` holds them."""
+    vertical forces (N), as :class:`ControlOutput` holds them. ``targets`` are what
+    ``targets(target)`` returns for the loop's target of the step; None: a
+    :class:`CartesianTarget`'s position, orientation, velocity and acceleration."""
 
     kernel: Callable[..., tuple[float, float]]
     arrays: tuple[Vector, ...]
+    targets: Callable[[Any], tuple[Any, ...]] | None = None
 
 
 class ControlOutput(NamedTuple):

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..control.impedance import ImpedanceController, ImpedanceGains
-from ..control.joint import JointController, minimum_jerk
+from ..control.joint import JointController, joint_step, minimum_jerk
 from ..control.state import CartesianTarget, CompiledStep, ControlOutput, RobotState
 from ..control.trajectory import TrapezoidalMove
 from ..sim.arm import StateReader
@@ -37,7 +37,19 @@ class _JointPath:
         self, joint_controller: JointController, start: Vector, goal: Vector, duration_s: float
     ) -> None:
         self._torque = joint_controller.path_torque
+        self._bandwidth = np.array([joint_controller.bandwidth_rad_s])
         self._start, self._delta, self._duration_s = start, goal - start, duration_s
+
+    def compiled_step(self, dt: float) -> CompiledStep:
+        """Return :meth:`command` fused with the arm's state (:func:`~..control.joint.joint_step`;
+        the path's point from :func:`~..control.joint.minimum_jerk`, as :meth:`command`)."""
+        del dt
+        duration = self._duration_s
+        return CompiledStep(
+            joint_step,
+            (self._start, self._delta, self._bandwidth),
+            lambda t: minimum_jerk(duration, t),
+        )
 
     def command(self, state: RobotState, target: float, dt: float) -> ControlOutput:
         """Return the computed torque towards the path's point at time ``target``."""
@@ -48,7 +60,7 @@ class _JointPath:
 
 def _fused_command(
     reader: StateReader, compiled: CompiledStep, limits: Vector, observed: bool
-) -> tuple[Callable[[CartesianTarget], tuple[RobotState, ControlOutput] | None], Vector]:
+) -> tuple[Callable[[Any], tuple[RobotState, ControlOutput] | None], Vector]:
     """Return a function that reads the arm's state and computes a controller's command
     towards a target in one compiled call (:class:`~..control.state.CompiledStep`), and
     the array it leaves the torques clipped to ±``limits`` in (N·m). The function returns
@@ -57,28 +69,19 @@ def _fused_command(
     into arrays reused each step (nothing keeps them)."""
     force, fill, dof, size, empty = reader.force, reader.fill, reader.dof, reader.size, np.empty
     chain, joints, mount, tool, offset = reader.inputs
-    kernel, arrays = compiled
+    kernel, arrays, parts = compiled
     packed, torque, clipped = np.empty(size), np.empty(dof), np.empty(dof)
 
-    def command(target: CartesianTarget) -> tuple[RobotState, ControlOutput] | None:
+    def command(target: Any) -> tuple[RobotState, ControlOutput] | None:
         tool_force = force()  # the wrist sensor first, then the joints, as the reader does
         fill()
         state, torques = (empty(size), empty(dof)) if observed else (packed, torque)
+        if parts is None:
+            targets = (target.position, target.orientation, target.velocity, target.acceleration)
+        else:
+            targets = parts(target)
         spring_z, feed_z = kernel(
-            chain,
-            joints,
-            mount,
-            tool,
-            offset,
-            state,
-            target.position,
-            target.orientation,
-            target.velocity,
-            target.acceleration,
-            *arrays,
-            torques,
-            limits,
-            clipped,
+            chain, joints, mount, tool, offset, state, *targets, *arrays, torques, limits, clipped
         )
         if not observed:
             return None
