@@ -126,6 +126,11 @@ class MotionLoop:
 
         ``on_step(t, state, output, target)`` sees every step after it ran. Return False if
         ``stop_when(state)`` ended the motion early, else True.
+
+        Without a stop test, a controller that offers ``compiled_step(dt)`` (the shipped
+        ones but impedance_aff, and joint paths) is stepped in one compiled call — the
+        arm's state, the command, the clip (:class:`~..control.state.CompiledStep`) — with
+        the same numbers; any other runs its ``command`` on the state read apart.
         """
         timestep = self._scene.timestep_s
         # What every step calls, looked up once: nothing grasps, releases, starts the soil or
