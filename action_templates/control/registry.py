@@ -47,7 +47,12 @@ SHIPPED = {
 
 
 class Controller(Protocol):
-    """What the 1 kHz loop drives the arm with."""
+    """What the 1 kHz loop drives the arm with.
+
+    A controller may also offer ``compiled_step(dt)`` returning a
+    :class:`~.state.CompiledStep` (or None): the loop then steps it, when no stop test runs
+    between the state and the command, in one compiled call with the arm's state instead
+    of calling :meth:`command` (the shipped ones do; the same numbers)."""
 
     @property
     def name(self) -> str:
