@@ -189,9 +189,10 @@ def plan_document(plan: NetworkPlan, warnings: list[str]) -> dict[str, Any]:
     clockwise from north, degrees, as the layout gives bearings; None for a step that does
     not set it) and the warnings."""
     layout = plan.layout
+    receivers = {receiver.name: receiver for receiver in layout.receivers}
     sites = []
     for placed in plan.receivers:
-        receiver = next(r for r in layout.receivers if r.name == placed.name)
+        receiver = receivers[placed.name]
         sites.append(
             {
                 "receiver": placed.name,
@@ -305,8 +306,6 @@ def run_deploy_network(args: argparse.Namespace) -> int:
         recording=None if args.no_record else _recording,
         on_fault=lambda fault: warn(str(fault)),
     )
-    for warning in deployment.warnings:
-        warn(warning)
     with ExitStack() as folders:
         folders.enter_context(output_folder(args, out))
         if args.stationxml:

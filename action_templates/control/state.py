@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -45,6 +45,16 @@ def unpack(
         packed[jacobian:mass].reshape(6, dof),
         packed[mass:size].reshape(dof, dof),
     )
+
+
+@numba.njit(cache=True, error_model="numpy")
+def clip_torque(torque: Vector, limits: Vector, out: Vector) -> None:
+    """Fill ``out`` with ``torque`` clipped to ±``limits`` (N·m), as ``np.clip`` does (a NaN
+    stays NaN). Compiled, and returning nothing (a returned array costs numba a Python call
+    to box it): numpy's clip took about 2 µs of the 1 kHz loop."""
+    for i in range(torque.size):
+        value, limit = torque[i], limits[i]
+        out[i] = -limit if value < -limit else (limit if value > limit else value)
 
 
 _layout = functools.cache(state_layout)  # the Python side's lookup, without a dispatch
@@ -120,14 +130,40 @@ class RobotState:
         return self._part(7, self.dof * self.dof).reshape(self.dof, self.dof)
 
 
-@dataclass(frozen=True)
 class CartesianTarget:
-    """The desired tool pose, velocity and acceleration at one instant."""
+    """The desired tool pose, velocity and acceleration at one instant: ``position`` (m),
+    ``orientation`` (quaternion x, y, z, w), ``velocity`` (m/s), ``acceleration`` (m/s²;
+    both zero unless given). A plain class with slots, not a frozen dataclass: a line's
+    target is made every step, and a frozen dataclass's fields cost about 1 µs to set."""
 
-    position: Vector
-    orientation: Vector  # quaternion x, y, z, w
-    velocity: Vector = field(default_factory=lambda: np.zeros(3))
-    acceleration: Vector = field(default_factory=lambda: np.zeros(3))
+    __slots__ = ("acceleration", "orientation", "position", "velocity")
+
+    def __init__(
+        self,
+        position: Vector,
+        orientation: Vector,
+        velocity: Vector | None = None,
+        acceleration: Vector | None = None,
+    ) -> None:
+        self.position = position
+        self.orientation = orientation
+        self.velocity = np.zeros(3) if velocity is None else velocity
+        self.acceleration = np.zeros(3) if acceleration is None else acceleration
+
+
+class CompiledStep(NamedTuple):
+    """A controller's step fused with the arm's state into one compiled call, for a loop
+    that tests nothing between the two: ``kernel(chain, joints, mount, tool, offset,
+    packed, *targets, *arrays, torque, limits, clipped)`` writes the packed arm state
+    (:func:`~.chain.chain_terms_into`), the joint torques (N·m) and them clipped to
+    ±``limits`` (:func:`clip_torque`), and returns the spring's and the feed-forward's
+    vertical forces (N), as :class:`ControlOutput` holds them. ``targets`` are what
+    ``targets(target)`` returns for the loop's target of the step; None: a
+    :class:`CartesianTarget`'s position, orientation, velocity and acceleration."""
+
+    kernel: Callable[..., tuple[float, float]]
+    arrays: tuple[Vector, ...]
+    targets: Callable[[Any], tuple[Any, ...]] | None = None
 
 
 class ControlOutput(NamedTuple):
