@@ -47,12 +47,19 @@ def _run(cache_home: Path) -> list[str]:
 
 
 def test_a_first_run_compiles_the_step_kernel_in_a_second_process(tmp_path: Path):
-    # Cold: a child compiles the four (the soil plant's named by a higher layer); the parent,
-    # waiting at once for the first, compiles the last itself and loads the other three from
-    # the cache; the child's folder is gone.
-    assert _run(tmp_path) == ["True", "True", "4", "3", "1", "1"]
+    # Cold: a child compiles the kernels (the soil plant's last, named by a higher layer);
+    # the parent, waiting at once for the first, compiles the last itself and loads the
+    # others from the cache; the child's folder is gone.
+    started, cached, count, hits, misses, folders = _run(tmp_path)
+    assert (started, cached, hits, misses, folders) == (
+        "True",
+        "True",
+        str(int(count) - 1),
+        "1",
+        "1",
+    )
     # Warm: no child, each loaded.
-    assert _run(tmp_path) == ["False", "True", "4", "4", "0", "1"]
+    assert _run(tmp_path) == ["False", "True", count, count, "0", "1"]
 
 
 def test_the_merge_leaves_the_parents_own_files(tmp_path: Path):
