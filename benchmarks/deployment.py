@@ -30,14 +30,21 @@ from action_templates.planning.planner import plan_network
 from action_templates.recording.rerun_recorder import RerunRecorder
 from action_templates.templates.registry import load_registry
 
+#: Each share: the cumulative time of these functions (file, name) under cProfile. A motion
+#: without a stop test reads the arm's state and computes its command in one compiled call
+#: (robot/loop.py's ``command``); the others read the state (sim/arm.py's ``read``) and call
+#: the controller's ``command`` apart: the robot's side of a step is their sum.
 BUCKETS = {
-    "simulation": ("world.py", "step"),
-    "arm state": ("arm.py", "robot_state"),
-    "control": ("impedance.py", "command"),
-    "control (joint space)": ("joint.py", "path_torque"),
-    "soil plant": ("soil_plant.py", "step"),
-    "planning": ("planner.py", "plan_network"),
-    "recording": ("rerun_recorder.py", "__call__"),
+    "simulation": (("world.py", "step"),),
+    "arm state and control": (
+        ("loop.py", "command"),
+        ("arm.py", "read"),
+        ("impedance.py", "command"),
+        ("state_space.py", "command"),
+    ),
+    "soil plant": (("soil_plant.py", "step"),),
+    "planning": (("planner.py", "plan_network"),),
+    "recording": (("rerun_recorder.py", "__call__"),),
 }
 
 
@@ -87,9 +94,11 @@ def shares(path: Path, folder: Path) -> dict[str, float]:
     profile.disable()
     stats = pstats.Stats(profile).stats
     totals = {"total": max(v[3] for v in stats.values())}
-    for bucket, (file, function) in BUCKETS.items():
+    for bucket, functions in BUCKETS.items():
         totals[bucket] = sum(
-            v[3] for (f, _, name), v in stats.items() if f.endswith(file) and name == function
+            v[3]
+            for (f, _, name), v in stats.items()
+            if any(f.endswith(file) and name == function for file, function in functions)
         )
     return totals
 
