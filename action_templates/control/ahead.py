@@ -43,6 +43,10 @@ import numba
 CHILD_TIMEOUT_S = 600.0
 #: How often :func:`ready` looks for the kernel it waits for, s.
 POLL_S = 0.02
+#: The numba types of a kernel's arguments: a C-contiguous float vector (the arm's packed
+#: state, targets, gains, workspaces) and the chain's C-contiguous table of joints.
+VECTOR = numba.types.float64[::1]
+TABLE = numba.types.float64[:, ::1]
 
 
 @dataclass(frozen=True)
@@ -89,7 +93,7 @@ def deployment_kernels(controller: str) -> list[StepKernel]:
     from .chain import chain_terms_into
     from .registry import controller_kind
 
-    arm_state = (numba.types.float64[:, ::1], *(numba.types.float64[::1],) * 5)
+    arm_state = (TABLE, *(VECTOR,) * 5)
     found = [StepKernel(chain_terms_into, arm_state), joint.FUSED_KERNEL, impedance.FUSED_KERNEL]
     step = controller_kind(controller).kernel
     return found if step is None or step in found else [*found, step]

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from ..soil.tabulated import TabulatedForce
-from .ahead import StepKernel
+from .ahead import TABLE, VECTOR, StepKernel
 from .chain import chain_terms_into
 from .damping import TaskInertia, damping_from_factor, design_parts, refresh_task_inertia
 from .feed_forward import AdaptiveFeedForward, SoilFeedForward, feed_forward_z
@@ -243,14 +243,13 @@ def impedance_step(
     return forces
 
 
-_ARRAY = numba.types.float64[::1]
 #: The kernel and the argument types :meth:`ImpedanceController.command` passes: eight
 #: C-contiguous float arrays.
-STEP_KERNEL = StepKernel(impedance_torque, (_ARRAY,) * 8)
+STEP_KERNEL = StepKernel(impedance_torque, (VECTOR,) * 8)
 #: The fused kernel and the argument types the loop passes it
 #: (:meth:`ImpedanceController.compiled_step`): the chain's table, then 14 C-contiguous
 #: float arrays.
-FUSED_KERNEL = StepKernel(impedance_step, (numba.types.float64[:, ::1], *(_ARRAY,) * 14))
+FUSED_KERNEL = StepKernel(impedance_step, (TABLE, *(VECTOR,) * 14))
 
 
 @dataclass

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .ahead import StepKernel
+from .ahead import TABLE, VECTOR, StepKernel
 from .chain import chain_terms_into
 from .state import RobotState, Vector, clip_torque, unpack
 
@@ -89,11 +89,10 @@ def joint_step(
     return 0.0, 0.0
 
 
-_ARRAY = numba.types.float64[::1]
 #: The fused kernel and the argument types the loop passes it (a joint move's step).
 FUSED_KERNEL = StepKernel(
     joint_step,
-    (numba.types.float64[:, ::1], *(_ARRAY,) * 5, *(numba.float64,) * 3, *(_ARRAY,) * 6),
+    (TABLE, *(VECTOR,) * 5, *(numba.float64,) * 3, *(VECTOR,) * 6),
 )
 
 

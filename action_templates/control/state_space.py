@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from .ahead import StepKernel
+from .ahead import TABLE, VECTOR, StepKernel
 from .chain import chain_terms_into
 from .damping import TaskInertia, design_parts, refresh_task_inertia, singular_inertia
 from .geometry import orientation_error
@@ -208,6 +208,4 @@ def state_space_step(
 #: The fused kernel and the argument types the loop passes it
 #: (:meth:`StateSpaceController.compiled_step`): the chain's table, then 15
 #: C-contiguous float arrays.
-FUSED_KERNEL = StepKernel(
-    state_space_step, (numba.types.float64[:, ::1], *(numba.types.float64[::1],) * 15)
-)
+FUSED_KERNEL = StepKernel(state_space_step, (TABLE, *(VECTOR,) * 15))

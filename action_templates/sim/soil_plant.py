@@ -66,7 +66,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from ..control.ahead import StepKernel
+from ..control.ahead import VECTOR, StepKernel
 from ..control.vec3 import cross as _cross
 from ..soil.plant_truth import PlantTruth
 from ..soil.rocks import ROCK_UNLOADING_N_M, spike_point_distance
@@ -568,6 +568,4 @@ _TRIPLE, _QUATERNION = (
 #: The kernel and the argument types :meth:`SoilPlant.stepper` passes (PyBullet's tuples of
 #: floats, the plant's array): what a first run compiles ahead
 #: (:func:`~..control.ahead.compile_ahead`, named ``action_templates.sim.soil_plant:SOIL_KERNEL``).
-SOIL_KERNEL = StepKernel(
-    soil_reaction, (_TRIPLE, _QUATERNION, _TRIPLE, _TRIPLE, numba.float64[::1])
-)
+SOIL_KERNEL = StepKernel(soil_reaction, (_TRIPLE, _QUATERNION, _TRIPLE, _TRIPLE, VECTOR))
