@@ -14,6 +14,7 @@ import yaml
 
 from action_templates.cli import main
 from action_templates.control.geometry import orientation_error
+from action_templates.description import robot as robot_files
 from action_templates.description.robot import resolve_robot, shipped_robot_names
 from action_templates.paths import PACKAGE_DIR, WORLDS_DIR
 from action_templates.robot.kinematics import DOWN, Kinematics
@@ -26,6 +27,15 @@ ROBOTS = shipped_robot_names()
 def test_three_robots_are_shipped_with_arms_of_six_and_seven_joints():
     assert {"iiwa_rover", "husky_panda", "rover_xarm6"} <= set(ROBOTS)
     assert {resolve_robot(name).dof for name in ROBOTS} == {6, 7}
+
+
+def test_the_default_robot_is_the_one_worlds_robots_default_names(tmp_path, monkeypatch):
+    shipped = robot_files.default_robot_name()
+    assert shipped in ROBOTS and resolve_robot(None).name == shipped
+    other = next(name for name in ROBOTS if name != shipped)
+    (tmp_path / "default").write_text(f"{other}\n", encoding="utf-8")
+    monkeypatch.setattr(robot_files, "DEFAULT_ROBOT_FILE", tmp_path / "default")
+    assert resolve_robot(None).name == other
 
 
 @pytest.mark.parametrize("name", ROBOTS)

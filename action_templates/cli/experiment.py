@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..control.registry import SHIPPED, controller_kind
-from ..description.robot import DEFAULT_ROBOT
+from ..description.robot import default_robot_name
 from ..errors import InputError
 from ..execution.interrupts import Interrupted, interruptible
 from ..experiment import DEFAULT_VELOCITIES_M_S
@@ -59,7 +59,7 @@ RECORDING = "recording.rrd"
 
 
 def _add_plant_arguments(parser: argparse.ArgumentParser) -> None:
-    add_robot_option(parser, f"the default robot ({DEFAULT_ROBOT})")
+    add_robot_option(parser, f"the default robot ({default_robot_name()})")
     parser.add_argument("--seed", type=int, default=0, help="seed of the plant's mismatch (0)")
     parser.add_argument(
         "--mismatch",

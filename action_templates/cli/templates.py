@@ -7,7 +7,7 @@ import statistics
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..description.robot import DEFAULT_ROBOT, RobotDescription, resolve_robot
+from ..description.robot import RobotDescription, default_robot_name, resolve_robot
 from ..errors import InputError
 from ..execution.events import Event, ObserverLike, Observers, PlanReady, StepFinished
 from ..execution.interrupts import Interrupted, interruptible
@@ -104,7 +104,7 @@ def register(commands: argparse._SubParsersAction) -> None:
     one.add_argument(
         "--goal", action="append", default=[], metavar="FACT", help="an extra goal fact"
     )
-    add_robot_option(one, f"the default robot ({DEFAULT_ROBOT})")
+    add_robot_option(one, f"the default robot ({default_robot_name()})")
     add_out(
         one,
         f"{RECORDING} (a rerun recording of the run(s); open it with 'rerun DIR/{RECORDING}')",

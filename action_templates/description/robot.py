@@ -28,8 +28,8 @@ from .urdf import ArmModel, KinematicTree, UrdfError, read_urdf, rpy_matrix
 
 Vector = NDArray[np.float64]
 ROBOTS_DIR = WORLDS_DIR / "robots"
-#: The robot a layout runs on unless it names another.
-DEFAULT_ROBOT = "iiwa_rover"
+#: The file naming the shipped robot a layout runs on unless it names another (one line).
+DEFAULT_ROBOT_FILE = ROBOTS_DIR / "default"
 
 
 @dataclass(frozen=True)
@@ -270,10 +270,16 @@ def shipped_robot_names() -> list[str]:
     return sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
 
 
+def default_robot_name() -> str:
+    """Return the name of the shipped robot a layout runs on unless it names another, as
+    ``worlds/robots/default`` gives it (:data:`DEFAULT_ROBOT_FILE`)."""
+    return DEFAULT_ROBOT_FILE.read_text(encoding="utf-8").strip()
+
+
 def resolve_robot(name_or_path: str | Path | None) -> RobotDescription:
     """Load a robot given a file path or the name of a shipped one (default:
-    :data:`DEFAULT_ROBOT`)."""
-    text = DEFAULT_ROBOT if name_or_path is None else str(name_or_path)
+    :func:`default_robot_name`)."""
+    text = default_robot_name() if name_or_path is None else str(name_or_path)
     if text in shipped_robot_names():
         return _shipped(text)
     check_path_text(brief(text, 40), None, "robot", text)
