@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from action_templates.cli import main
-from action_templates.control.geometry import orientation_error
+from action_templates.control.geometry import orientation_error, quat_multiply
 from action_templates.description import robot as robot_files
 from action_templates.description.robot import resolve_robot, shipped_robot_names
 from action_templates.paths import PACKAGE_DIR, WORLDS_DIR
@@ -76,6 +76,29 @@ def test_every_arm_reaches_a_site_ahead_flange_down_from_its_own_ready_posture(n
     q = kinematics.reach(np.array([0.55, 0.0, 0.0]), DOWN, tip, (0.0, 0.0, 0.0), 0.0)
     assert q is not None and len(q) == kinematics.robot.dof
     assert kinematics.reach(np.array([3.0, 0.0, 0.0]), DOWN, tip, (0.0, 0.0, 0.0), 0.0) is None
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_a_small_correction_of_the_pose_moves_the_joints_a_little(name: str):
+    """An IMU realign's second move turns the flange by a fraction of a degree: solved near
+    the arm's joints the answer is within 0.03 rad of them, still on the pose. From the
+    ready posture alone the iiwa's answer for a tilt about the rover's x axis is the mirrored
+    elbow and wrist, 4-5 rad away (what made each realign ~8 s longer)."""
+    kinematics = Kinematics(resolve_robot(name))
+    tip, base = kinematics.nominal_tip, (0.0, 0.0, 0.0)
+    half = math.radians(0.2) / 2
+    tilted = quat_multiply(np.array([math.sin(half), 0.0, 0.0, math.cos(half)]), DOWN)
+    for x in (0.45, 0.55, 0.6):
+        target = np.array([x, 0.0, 0.066])
+        q = kinematics.reach(target, DOWN, tip, base, 0.0)
+        assert q is not None
+        near = kinematics.reach(target, tilted, tip, base, 0.0, near=q)
+        assert near is not None and np.abs(near - q).max() < 0.03
+        np.testing.assert_allclose(kinematics.state(near, tip).position, target, atol=1e-3)
+        assert abs(abs(float(np.dot(kinematics.state(near, tip).orientation, tilted))) - 1) < 1e-8
+        if name == "iiwa_rover":
+            mirrored = kinematics.reach(target, tilted, tip, base, 0.0)
+            assert mirrored is not None and np.abs(mirrored - q).max() > 4.0
 
 
 def _robot_file(tmp_path: Path, edit) -> Path:

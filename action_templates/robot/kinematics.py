@@ -220,9 +220,16 @@ class Kinematics:
         point: Vector,
         base_pose: BasePose,
         ground_z: float,
+        near: Vector | None = None,
     ) -> Vector | None:
         """Return joint angles putting a tool point at a world pose from a base pose (the
-        rover frame's origin on the ground at ``ground_z``), or None if out of reach."""
+        rover frame's origin on the ground at ``ground_z``), or None if out of reach.
+
+        The answer is solved from the ready posture facing the target (cached: what plan
+        time checks). Given the arm's joints ``near`` (rad), a solution solved from them
+        is returned instead when it is nearer to them (the largest joint's turn): a 7-joint
+        arm has a family of solutions for a pose, and a small correction of the pose must
+        not swing the arm to another member of it (the mirrored elbow and wrist)."""
         x, y, yaw = base_pose
         # The target in the rover frame and its cache key, in plain floats: Python's round
         # rounds half to even as np.round does.
@@ -244,7 +251,13 @@ class Kinematics:
             self._cache[key] = self.solve(
                 np.asarray(point, dtype=float), np.array([rx, ry, dz]), relative_orientation
             )
-        return self._cache[key]
+        nominal = self._cache[key]
+        if near is None:
+            return nominal
+        local = self.solve(point, np.array([rx, ry, dz]), relative_orientation, near)
+        if local is None or (nominal is not None and _turn(nominal, near) <= _turn(local, near)):
+            return nominal
+        return local
 
     def _turned(self, orientation: Vector, yaw: float) -> tuple[Vector, tuple[int, ...]]:
         """Return a world orientation in the rover frame of a base heading ``yaw`` (rad),
@@ -265,6 +278,11 @@ class Kinematics:
         origin = np.array([x, y, ground_z])
         slots = self.robot.rover.rack_slots_m[:capacity]
         return [origin + rotate_z(slot, yaw) for slot in slots]
+
+
+def _turn(q: Vector, near: Vector) -> float:
+    """Return the largest joint turn from ``near`` to ``q``, rad."""
+    return float(np.abs(q - near).max())
 
 
 def down(yaw: float) -> Vector:
@@ -295,12 +313,17 @@ class RobotGeometry:
         return self.kinematics.robot.name
 
     def reach(
-        self, position: Vector, orientation: Vector, point: Vector, base_pose: BasePose
+        self,
+        position: Vector,
+        orientation: Vector,
+        point: Vector,
+        base_pose: BasePose,
+        near: Vector | None = None,
     ) -> Vector | None:
         """Return joint angles putting a flange-frame point at a believed pose from a
-        believed base pose, or None if out of reach."""
+        believed base pose, or None if out of reach (``near``: :meth:`Kinematics.reach`)."""
         ground = float(self.height_at(base_pose[0], base_pose[1]))
-        return self.kinematics.reach(position, orientation, point, base_pose, ground)
+        return self.kinematics.reach(position, orientation, point, base_pose, ground, near)
 
     def down(self, yaw: float) -> Vector:
         """Return the flange-down orientation at a base heading (rad)."""

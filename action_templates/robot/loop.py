@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,6 +58,14 @@ class _JointPath:
         )
 
 
+class Reach(Protocol):
+    """Joint angles putting the tool point at a believed pose, near given joint angles
+    (rad), or None if out of reach (:meth:`.runtime.Robot.reach`)."""
+
+    def __call__(self, position: Vector, orientation: Vector, *, near: Vector) -> Vector | None:
+        """Return the joint angles, rad."""
+
+
 def _fused_command(
     reader: StateReader, compiled: CompiledStep, limits: Vector, observed: bool
 ) -> tuple[Callable[[Any], tuple[RobotState, ControlOutput] | None], Vector]:
@@ -102,7 +110,7 @@ class MotionLoop:
         self,
         scene: DeploymentScene,
         state_reader: Callable[[], StateReader],
-        reach: Callable[[Vector, Vector], Vector | None],
+        reach: Reach,
         gains: ImpedanceGains,
         joint_controller: JointController | None = None,
     ) -> None:
@@ -178,8 +186,11 @@ class MotionLoop:
         self.follow(path, _time_on_path, duration_s + JOINT_SETTLE_S)
 
     def move_to(self, position: Vector, orientation: Vector) -> bool:
-        """Move the tool point to a believed pose along a joint path; False if out of reach."""
-        q = self._reach(position, orientation)
+        """Move the tool point to a believed pose along a joint path; False if out of reach.
+
+        The joint angles are the reach's answer nearest the arm's own (a correction of the
+        pose moves the joints a little)."""
+        q = self._reach(position, orientation, near=self._scene.arm.joint_state()[0])
         if q is None:
             return False
         self.move_joints(q)

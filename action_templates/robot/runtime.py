@@ -128,15 +128,16 @@ class Robot:
         orientation: Vector,
         point: Vector | None = None,
         base_pose: tuple[float, float, float] | None = None,
+        near: Vector | None = None,
     ) -> Vector | None:
         """Return joint angles putting a tool point at a believed pose, or None if out of reach.
 
         ``point`` is in the flange frame (default: the current tool point); ``base_pose`` is
-        a believed base pose (default: where the rover believes it stands)."""
+        a believed base pose (default: where the rover believes it stands); ``near``, joint
+        angles the answer should stay near (:meth:`.kinematics.Kinematics.reach`)."""
         point = self.tool_point() if point is None else np.asarray(point, dtype=float)
-        return self.geometry.reach(
-            position, orientation, point, self.base_pose if base_pose is None else base_pose
-        )
+        base_pose = self.base_pose if base_pose is None else base_pose
+        return self.geometry.reach(position, orientation, point, base_pose, near)
 
     @property
     def beacon(self) -> Beacon | None:
