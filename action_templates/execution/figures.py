@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from ..planning.planner import LANDER
 from ..robot.localisation import ellipse_95
 from ..survey.refraction import TwoLayer
+from .map_input import MapInput
 from .network import NetworkRun, StationOutcome
 from .shot_gathers import Gather
 
@@ -107,16 +108,15 @@ def _along(path: Sequence[Sequence[float]], fraction: float) -> tuple[float, flo
     return float(np.interp(at, reach, points[:, 0])), float(np.interp(at, reach, points[:, 1]))
 
 
-def plot_network_map(run: NetworkRun) -> Figure:
+def plot_network_map(run: NetworkRun | MapInput) -> Figure:
     """Return a map of a run (m, x east, y north): terrain heights, crater rims, rocks, the
     lander, sources and their lines to the receivers, the route's legs numbered and coloured
     in order (a return to refill at the lander dashed and ringed), planned and as-built
     stations with their 95 % ellipses and true positions (both enlarged), labels placed so
     that none overlaps another or a marker."""
-    plan = run.plan
-    terrain = plan.terrain
-    layout = plan.layout
-    aspect = layout.terrain.size_m[1] / layout.terrain.size_m[0]
+    drawn = run if isinstance(run, MapInput) else MapInput.of(run)
+    terrain = drawn.terrain
+    aspect = drawn.size_m[1] / drawn.size_m[0]
     width = 11.0 if aspect < 0.5 else 9.0
     fig = Figure(figsize=(width, max(3.2, min(9.0, width * aspect + 2.0))), layout="compressed")
     renderer = FigureCanvasAgg(fig).get_renderer()  # type: ignore[no-untyped-call]
@@ -128,20 +128,20 @@ def plot_network_map(run: NetworkRun) -> Figure:
         ax.add_patch(Circle(crater.center, crater.radius_m, fill=False, ls=":", ec="0.15", lw=0.8))
     for rock in terrain.rocks:
         ax.add_patch(Circle(rock.center, rock.radius_m, color="saddlebrown", alpha=0.7))
-    stations = list(run.stations.values())
-    for source in layout.sources:
+    stations = drawn.stations
+    for source in drawn.sources:
         for station in stations:
             end = station.as_built_xyz or station.site_xyz
             ax.plot(*zip(source.position, end[:2], strict=True), ":", color="tab:red", lw=0.7)
-    colors = colormaps["plasma"](np.linspace(0.0, 0.8, max(len(plan.legs), 2)))
-    refills = [i for i, leg in enumerate(plan.legs) if leg.end == LANDER]
-    for i, leg in enumerate(plan.legs):
+    colors = colormaps["plasma"](np.linspace(0.0, 0.8, max(len(drawn.legs), 2)))
+    refills = [i for i, leg in enumerate(drawn.legs) if leg.end == LANDER]
+    for i, leg in enumerate(drawn.legs):
         xs, ys = zip(*leg.path, strict=True)
         ax.plot(xs, ys, "--" if i in refills else "-", color=colors[i], lw=1.6)
     for i in refills:
-        ax.plot(*layout.lander, "o", ms=18, mfc="none", mec=colors[i], mew=2.0)
-    ax.plot(*layout.lander, "s", color="black", ms=9)
-    for source in layout.sources:
+        ax.plot(*drawn.lander, "o", ms=18, mfc="none", mec=colors[i], mew=2.0)
+    ax.plot(*drawn.lander, "s", color="black", ms=9)
+    for source in drawn.sources:
         ax.plot(*source.position, "*", color="tab:red", ms=14, mec="white", mew=0.6)
 
     # The 95 % ellipses are millimetres on a map of metres: drawn enlarged, the same for all.
@@ -176,12 +176,12 @@ def plot_network_map(run: NetworkRun) -> Figure:
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
     ax.set_title(
-        f"{layout.name}: {sum(s.ok for s in stations)} of {len(stations)} stations deployed"
+        f"{drawn.name}: {sum(s.ok for s in stations)} of {len(stations)} stations deployed"
     )
     ax.set_aspect("equal")
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
-    handles = _map_legend(stations, scale, colors[len(plan.legs) // 2], bool(refills))
+    handles = _map_legend(stations, scale, colors[len(drawn.legs) // 2], bool(refills))
     fig.legend(
         handles=handles,
         loc="outside lower center",
@@ -190,25 +190,24 @@ def plot_network_map(run: NetworkRun) -> Figure:
     )
     fig.draw_without_rendering()  # the layout settles; the labels go on the final axes
     fig.set_layout_engine("none")
-    _label_map(ax, renderer, run, colors)
+    _label_map(ax, renderer, drawn, colors)
     return fig
 
 
 def _label_map(
-    ax: Axes, renderer: RendererBase, run: NetworkRun, colors: NDArray[np.float64]
+    ax: Axes, renderer: RendererBase, drawn: MapInput, colors: NDArray[np.float64]
 ) -> None:
     """Number the legs and name the sources and stations, no label on another or on a
     marker."""
-    plan = run.plan
     placer = _LabelPlacer(ax, renderer)
-    placer.block(plan.layout.lander, 10)
-    for source in plan.layout.sources:
+    placer.block(drawn.lander, 10)
+    for source in drawn.sources:
         placer.block(source.position, 14)
-    for station in run.stations.values():
+    for station in drawn.stations:
         placer.block(station.planned_xyz, 10)
         if station.as_built_xyz is not None:
             placer.block(station.as_built_xyz, 9)
-    for i, leg in enumerate(plan.legs):
+    for i, leg in enumerate(drawn.legs):
         spots: list[LabelSpot] = [
             (_along(leg.path, f), (0, 0), "center", "center") for f in LEG_NUMBER_SPOTS
         ]
@@ -221,10 +220,10 @@ def _label_map(
             bbox={"boxstyle": "circle,pad=0.2", "fc": colors[i], "ec": "white", "lw": 0.6},
         )
     halo = {"boxstyle": "round,pad=0.1", "fc": "white", "alpha": 0.75, "lw": 0}
-    for source in plan.layout.sources:
+    for source in drawn.sources:
         spots = [(source.position, (dx, dy), ha, va) for dx, dy, ha, va in LABEL_SPOTS]
         placer.place(source.name, spots, fontsize=9, color="darkred", bbox=halo)
-    for station in run.stations.values():
+    for station in drawn.stations:
         anchor = station.planned_xyz[:2]
         spots = [(anchor, (dx, dy), ha, va) for dx, dy, ha, va in LABEL_SPOTS]
         placer.place(station.name, spots, fontsize=9, bbox=halo)
@@ -325,3 +324,7 @@ def plot_record_section(
     ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig
+
+
+#: The figures a deployment writes, by the name :mod:`.figure_worker` asks for them by.
+FIGURES = {"map": plot_network_map, "record_section": plot_record_section}

@@ -27,7 +27,6 @@ from pathlib import Path
 from typing import Protocol
 
 from ..errors import InputError
-from ..files.outputs import save_figure
 from ..network.layout import Layout
 from ..network.terrain import Terrain
 from ..planning.planner import NetworkPlan, layout_terrain, plan_network
@@ -36,7 +35,9 @@ from ..survey.sensor import GeophoneSensor
 from ..templates.registry import Registry
 from .events import Event, ObserverFault, ObserverLike, Observers, RunDone
 from .executor import Executor
+from .figure_worker import FigureWorker
 from .interrupts import Interrupted
+from .map_input import MapInput
 from .network import NetworkRun, RunState, run_stations, stations_of
 from .report import write_report
 from .rover import GeophoneImu, network_robot
@@ -137,6 +138,8 @@ class Deployment:
         self.survey: SurveyResult | None = None
         #: The files written, in order (the recording last).
         self.written: list[Path] = []
+        #: Draws the figures: in other processes once a deployment runs, else here.
+        self._figures = FigureWorker(start=False)
 
     @property
     def state(self) -> RunState:
@@ -192,8 +195,11 @@ class Deployment:
             recording = self.recording(recording_path, self.layout.name, self.seed)
             watching.append(recording)
         self.observers = Observers(watching, self.on_fault)
+        if self.outputs is not None:  # the figures drawn on the other core
+            self._figures = FigureWorker()
         try:
             run = self._run(plan, self.observers)
+            self._ask_map(run)  # drawn while the survey runs and the recording closes
             self.survey = (
                 survey_network(self.layout, run.stations.values(), self._sensor(), self.survey_seed)
                 if self.surveying
@@ -211,6 +217,7 @@ class Deployment:
             if recording is not None:
                 with suppress(InputError):  # it keeps its last station's checkpoint
                     recording.close()
+            self._figures.stop()
             raise
         try:
             gathers = self._gathers(run)
@@ -220,6 +227,8 @@ class Deployment:
             with suppress(InputError):  # the report's own write may be what failed
                 self._write_report(run, self.survey)
             raise
+        finally:
+            self._figures.stop()
         if recording is not None and not self.observers.stopped(recording):
             self.written.append(recording_path)
         return run
@@ -292,28 +301,31 @@ class Deployment:
         (none without outputs)."""
         if self.outputs is None:
             return []
-        from .figures import plot_network_map, plot_record_section
-
-        out = self.outputs.folder
-        written = [
-            *self._write_report(run, survey),
-            save_figure(plot_network_map(run), out / MAP_FILE),
-        ]
+        out, figures = self.outputs.folder, self._figures
+        self._ask_map(run)
+        csv: list[Path] = []
         if survey is not None and self.sensor is not None:
-            rows = shot_rows([g.shot for g in gathers], run)
-            written.append(write_shot_csv(rows, out / SHOTS_CSV))
             shots = f"{len(gathers)} shot{'' if len(gathers) == 1 else 's'}"
             title = (
                 f"{run.plan.layout.name}: record section of {shots} (each trace scaled to its peak)"
             )
             fit = survey.fit
             v1 = fit.v1.value if fit is not None and fit.v1.resolved else None
-            figure = plot_record_section(gathers, fit.layer if fit else None, title, v1)
-            written.append(save_figure(figure, out / RECORD_SECTION_FILE))
+            layer = fit.layer if fit else None
+            figures.ask("record_section", (gathers, layer, title, v1), out / RECORD_SECTION_FILE)
+            csv.append(write_shot_csv(shot_rows([g.shot for g in gathers], run), out / SHOTS_CSV))
+        report = self._write_report(run, survey)
+        drawn = figures.finish()  # the map, then the record section
+        written = [*report, drawn[0], *csv, *drawn[1:]]
         stationxml = self.outputs.stationxml_path
         if stationxml is not None and self.sensor is not None:
             written.append(write_stationxml(run, stationxml, self.sensor))
         return written
+
+    def _ask_map(self, run: NetworkRun) -> None:
+        """Ask for ``run``'s map (:data:`MAP_FILE`) unless it was asked for."""
+        if self.outputs is not None and not self._figures.asked(self.outputs.folder / MAP_FILE):
+            self._figures.ask("map", (MapInput.of(run),), self.outputs.folder / MAP_FILE)
 
     def _waveforms(self, run: NetworkRun, gathers: list[Gather]) -> list[Path]:
         """Write each shot of ``run``'s survey as miniSEED and, from its ``gathers``, SEG-Y,
