@@ -17,7 +17,7 @@ from action_templates.control.geometry import orientation_error, quat_multiply
 from action_templates.description import robot as robot_files
 from action_templates.description.robot import resolve_robot, shipped_robot_names
 from action_templates.paths import PACKAGE_DIR, WORLDS_DIR
-from action_templates.robot.kinematics import DOWN, Kinematics
+from action_templates.robot.kinematics import CORRECTION_RAD, DOWN, Kinematics
 from action_templates.sim.arm import Arm
 from action_templates.sim.world import World
 
@@ -83,7 +83,8 @@ def test_a_small_correction_of_the_pose_moves_the_joints_a_little(name: str):
     """An IMU realign's second move turns the flange by a fraction of a degree: solved near
     the arm's joints the answer is within 0.03 rad of them, still on the pose. From the
     ready posture alone the iiwa's answer for a tilt about the rover's x axis is the mirrored
-    elbow and wrist, 4-5 rad away (what made each realign ~8 s longer)."""
+    elbow and wrist, 4-5 rad away (what made each realign ~8 s longer). A move elsewhere
+    keeps the plan's posture."""
     kinematics = Kinematics(resolve_robot(name))
     tip, base = kinematics.nominal_tip, (0.0, 0.0, 0.0)
     half = math.radians(0.2) / 2
@@ -99,6 +100,11 @@ def test_a_small_correction_of_the_pose_moves_the_joints_a_little(name: str):
         if name == "iiwa_rover":
             mirrored = kinematics.reach(target, tilted, tip, base, 0.0)
             assert mirrored is not None and np.abs(mirrored - q).max() > 4.0
+    # A move between poses (not a correction) takes the posture plan time checked.
+    away = np.array([0.5, 0.25, 0.2])
+    planned = kinematics.reach(away, DOWN, tip, base, 0.0)
+    assert planned is not None and np.abs(planned - q).max() > CORRECTION_RAD
+    np.testing.assert_array_equal(kinematics.reach(away, DOWN, tip, base, 0.0, near=q), planned)
 
 
 def _robot_file(tmp_path: Path, edit) -> Path:

@@ -45,6 +45,11 @@ IK_RESOLUTION_M = 1e-4
 IK_TOLERANCE_M = 1e-3
 #: Flange pointing down (x, y, z, w): the flange's z axis (the tool axis) along −z.
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])
+#: The largest joint turn (rad) a move to a pose may make from the arm's own joints and
+#: still count as a correction of its pose (:meth:`Kinematics.reach`): an IMU realign's
+#: turn of the flange by 3.1° (the hand's grasp tilt, Apollo line) turned the iiwa's and
+#: the Panda's joints by 0.07 and 0.08 rad; their moves between poses turn a joint 1-3 rad.
+CORRECTION_RAD = 0.25
 #: The docking face to the spike's tip, m.
 DOCK_TO_TIP_M = GeophoneGeometry().dock_to_tip_m
 #: How far above a rack slot's face the arm must reach with the flange down, m (the
@@ -226,10 +231,12 @@ class Kinematics:
         rover frame's origin on the ground at ``ground_z``), or None if out of reach.
 
         The answer is solved from the ready posture facing the target (cached: what plan
-        time checks). Given the arm's joints ``near`` (rad), a solution solved from them
-        is returned instead when it is nearer to them (the largest joint's turn): a 7-joint
-        arm has a family of solutions for a pose, and a small correction of the pose must
-        not swing the arm to another member of it (the mirrored elbow and wrist)."""
+        time checks). Given the arm's joints ``near`` (rad), a solution solved from them is
+        returned instead when no joint turns more than :data:`CORRECTION_RAD` to it and it
+        is nearer than that answer: a correction of the pose keeps the arm's configuration
+        (a 7-joint arm has a family of solutions for a pose, and a fraction of a degree
+        must not swing it to another member, the mirrored elbow and wrist); any larger move
+        takes the posture plan time checked."""
         x, y, yaw = base_pose
         # The target in the rover frame and its cache key, in plain floats: Python's round
         # rounds half to even as np.round does.
@@ -255,7 +262,9 @@ class Kinematics:
         if near is None:
             return nominal
         local = self.solve(point, np.array([rx, ry, dz]), relative_orientation, near)
-        if local is None or (nominal is not None and _turn(nominal, near) <= _turn(local, near)):
+        if local is None or _turn(local, near) > CORRECTION_RAD:
+            return nominal
+        if nominal is not None and _turn(nominal, near) <= _turn(local, near):
             return nominal
         return local
 

@@ -188,8 +188,8 @@ class MotionLoop:
     def move_to(self, position: Vector, orientation: Vector) -> bool:
         """Move the tool point to a believed pose along a joint path; False if out of reach.
 
-        The joint angles are the reach's answer nearest the arm's own (a correction of the
-        pose moves the joints a little)."""
+        The joint angles are the reach's answer given the arm's own: a correction of the
+        pose moves the joints a little (:meth:`.kinematics.Kinematics.reach`)."""
         q = self._reach(position, orientation, near=self._scene.arm.joint_state()[0])
         if q is None:
             return False
