@@ -1,10 +1,12 @@
 """A deployment's kernels compiled ahead, in a second process, while it plans.
 
 numba compiles one kernel at a time in one process, and a first run of ``deploy-network``
-spends most of its time compiling: the planner's inverse kinematics first, then, as the
-robot starts moving, the arm's state with a spike held, the joint-space path and the
-controller's step kernel (about 13 s of CPU together), and kernels of higher layers a
-command names (the soil plant's). With two cores the two can overlap: :func:`compile_ahead`,
+spends most of its time compiling: the arm's state and the planner's inverse kinematics
+first, then, as the robot starts moving, the joint-space path, a line's impedance step (the
+longest, 14 s of CPU with the arm's chain it calls) and the controller's step kernel, and
+kernels of higher layers a command names (the soil plant's). With two cores the two can
+overlap: the line's step and what follows it in a second process, the rest here as it is
+called (:func:`deployment_kernels`). :func:`compile_ahead`,
 called as the command starts, starts ``sys.executable -m action_templates.control.ahead
 NAME [MODULE:ATTRIBUTE ...]``, which compiles :func:`deployment_kernels` for the controller
 ``NAME``, then each named :class:`StepKernel`, in the order the run calls them, into a
@@ -84,17 +86,18 @@ class StepKernel:
 
 
 def deployment_kernels(controller: str) -> list[StepKernel]:
-    """Return the kernels a deployment with ``controller`` compiles once its robot moves
-    (those not compiled by then: the planner compiles the rest), in the order it calls
-    them: the arm's state (:meth:`~..sim.arm.Arm.state_reader`; the contact search's), a
-    joint move's step (:func:`~.joint.joint_step`), a line's step with the default
-    impedance (:func:`~.impedance.impedance_step`), the controller's step kernel."""
-    from . import impedance, joint
-    from .chain import chain_terms_into
+    """Return the kernels a deployment with ``controller`` compiles in a second process,
+    in the order it calls them: a line's step with the default impedance
+    (:func:`~.impedance.impedance_step`, 10 s of CPU on top of the arm's chain it calls),
+    then the controller's step kernel. This process compiles the others as it calls them:
+    the arm's state (4 s) as the planner needs it, a joint move's step (3 s) as the run
+    starts, while the child still compiles the line's step (one cold Apollo deployment
+    ends 3-4 s sooner than when the child compiled the arm's state and the joint step
+    first and this process waited for them)."""
+    from . import impedance
     from .registry import controller_kind
 
-    arm_state = (TABLE, *(VECTOR,) * 5)
-    found = [StepKernel(chain_terms_into, arm_state), joint.FUSED_KERNEL, impedance.FUSED_KERNEL]
+    found = [impedance.FUSED_KERNEL]
     step = controller_kind(controller).kernel
     return found if step is None or step in found else [*found, step]
 
