@@ -47,8 +47,8 @@ IK_TOLERANCE_M = 1e-3
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])
 #: The largest joint turn (rad) a move to a pose may make from the arm's own joints and
 #: still count as a correction of its pose (:meth:`Kinematics.reach`): an IMU realign's
-#: turn of the flange by 3.1° (the hand's grasp tilt, Apollo line) turned the iiwa's and
-#: the Panda's joints by 0.07 and 0.08 rad; their moves between poses turn a joint 1-3 rad.
+#: turn of the flange by 3.1° (the hand's grasp tilt, Apollo line) turned the shipped
+#: 7-joint arms' joints by 0.07-0.08 rad; their moves between poses turn a joint 1-3 rad.
 CORRECTION_RAD = 0.25
 #: The docking face to the spike's tip, m.
 DOCK_TO_TIP_M = GeophoneGeometry().dock_to_tip_m
