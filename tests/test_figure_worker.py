@@ -65,3 +65,17 @@ def test_a_figure_the_worker_did_not_save_is_drawn_here(jobs, tmp_path: Path, fa
         worker.stop()
     paths = worker.finish()
     assert [p.read_bytes() for p in paths] == _here(jobs, tmp_path)
+
+
+def test_a_figure_the_worker_cannot_write_fails_here_as_it_would_have(jobs, tmp_path: Path):
+    """Its folder is a file: the worker answers nothing, and the figure, drawn here, raises
+    what drawing it here raises (no figure lost in silence)."""
+    (tmp_path / "taken").write_text("a file, not a folder")
+    name, arguments = jobs[1]
+    job = FigureJob(name, arguments, tmp_path / "taken" / "record_section.png")
+    with pytest.raises(OSError) as here:
+        draw(job)
+    worker = FigureWorker()
+    worker.ask(job.name, job.arguments, job.path)
+    with pytest.raises(type(here.value)):
+        worker.finish()

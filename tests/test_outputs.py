@@ -420,12 +420,18 @@ def test_a_failed_write_leaves_a_report_that_says_it_failed(tmp_path, capsys, mo
     """map.png cannot be written after the deployment (as on a full disk): exit 2 in one
     line naming it, and report.json says the run failed writing its outputs, not
     'complete'."""
+    import action_templates.execution.figure_worker as figure_worker
     import action_templates.execution.service as service
 
     def full(figure, path):
         raise InputError(path, None, "output", "cannot be written: No space left on device")
 
-    monkeypatch.setattr(service, "save_figure", full)
+    # Drawn here (the worker, a process of its own, would write): tests/test_figure_worker.py
+    # shows a figure the worker cannot write failing here the same way.
+    monkeypatch.setattr(
+        service, "FigureWorker", lambda start=True: figure_worker.FigureWorker(False)
+    )
+    monkeypatch.setattr(figure_worker, "save_figure", full)
     out = tmp_path / "out"
     assert main(["deploy-network", str(APOLLO), "--out", str(out), "--no-record"]) == 2
     error = capsys.readouterr().err.strip().splitlines()[-1]

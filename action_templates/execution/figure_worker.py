@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from ..files.outputs import save_figure
+
 
 @dataclass(frozen=True)
 class FigureJob:
@@ -38,7 +40,6 @@ class FigureJob:
 
 def draw(job: FigureJob) -> Path:
     """Draw ``job`` in this process and save it; return its path."""
-    from ..files.outputs import save_figure
     from .figures import FIGURES
 
     figure: Any = FIGURES[job.name]

@@ -48,8 +48,10 @@ DOWN = np.array([1.0, 0.0, 0.0, 0.0])
 #: The largest joint turn (rad) a move to a pose may make from the arm's own joints and
 #: still count as a correction of its pose (:meth:`Kinematics.reach`): an IMU realign's
 #: turn of the flange by 3.1° (the hand's grasp tilt, Apollo line) turned the shipped
-#: 7-joint arms' joints by 0.07-0.08 rad; their moves between poses turn a joint 1-3 rad.
-CORRECTION_RAD = 0.25
+#: 7-joint arms' joints by 0.07-0.08 rad, a re-seat's approach along a geophone kicked
+#: over 0.39 rad (its posture from the ready one: a 4.8 rad swing of the wrist next to the
+#: ground); their moves between poses turn a joint 1-3 rad.
+CORRECTION_RAD = 0.5
 #: The docking face to the spike's tip, m.
 DOCK_TO_TIP_M = GeophoneGeometry().dock_to_tip_m
 #: How far above a rack slot's face the arm must reach with the flange down, m (the
