@@ -101,7 +101,7 @@ def test_a_small_correction_of_the_pose_moves_the_joints_a_little(name: str):
             mirrored = kinematics.reach(target, tilted, tip, base, 0.0)
             assert mirrored is not None and np.abs(mirrored - q).max() > 4.0
     # A move between poses (not a correction) takes the posture plan time checked.
-    away = np.array([0.5, 0.25, 0.2])
+    away = np.array([0.3, 0.4, 0.25])
     planned = kinematics.reach(away, DOWN, tip, base, 0.0)
     assert planned is not None and np.abs(planned - q).max() > CORRECTION_RAD
     np.testing.assert_array_equal(kinematics.reach(away, DOWN, tip, base, 0.0, near=q), planned)
