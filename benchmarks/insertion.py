@@ -4,14 +4,17 @@ the same scene, and the real-time factor of one insertion.
     python benchmarks/insertion.py [--steps N] [--rounds R]
 
 Like for like: every timing starts from the same saved simulator state (the arm holding the
-geophone with its tip in the soil), and the five — state_space, impedance_ff, impedance_ff
+geophone with its tip in the soil), and the six — state_space, impedance_ff, impedance_ff
 with an observer of each step (as the insert template records one: the loop then keeps
-each step's state and command), the floor, bare — are interleaved over ``R`` rounds of
-N / R steps, so drift of the machine's speed falls on all of them. The floor is the
-PyBullet calls a step must make from Python, with nothing computed: what no Python loop can
-go below. Prints ratios measured in this one run (each step over bare and over the floor,
-and the µs it adds to the floor), by the wall clock and by the thread's CPU time (which
-leaves out the waits of a shared machine); nothing is asserted.
+each step's state and command), the flat loop below, the floor, bare — are interleaved
+over ``R`` rounds of N / R steps, so drift of the machine's speed falls on all of them.
+The floor is the PyBullet calls a step must make from Python, with nothing computed: what
+no Python loop can go below; "kernels, no layers" adds impedance_ff's compiled work (the
+sensor's reading, the joint state, the fused kernel, the soil plant's kernel) to it in one
+flat loop: what the step would cost without the runtime's Python layers. Prints ratios
+measured in this one run (each step over bare and over the floor, and the µs it adds to
+the floor), by the wall clock and by the thread's CPU time (which leaves out the waits of
+a shared machine); nothing is asserted.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from action_templates.experiment.insertion import (
 )
 from action_templates.experiment.suite import SuiteSettings, feed_forward_law, soil_truth
 from action_templates.robot.kinematics import DOWN
+from action_templates.sim.soil_plant import FORCE, TORQUE, soil_reaction
 from action_templates.soil.parameters import resolve_soil
 
 
@@ -57,6 +61,52 @@ def _floor_calls(robot):
             pybullet.applyExternalTorque(geophone.body, -1, zero3, world, client)
             pybullet.setJointMotorControlArray(
                 body, joints, torque_control, unread, unread, torques, unread, unread, client
+            )
+            pybullet.stepSimulation(client)
+
+    return loop
+
+
+def _kernel_calls(robot, controller, target):
+    """Return :func:`_floor_calls`' loop with the compiled work of a fused step added —
+    the wrist sensor's reading, the joint state filled in, the controller's fused kernel,
+    the soil plant's kernel and its force and torque sent, the clipped torques sent — in
+    one flat Python loop: what a step costs with no Python layer between the runtime and
+    the kernels (the project's loop is this plus its layers)."""
+    arm = robot.scene.arm
+    geophone = robot.scene.geophones["g1"]
+    plant = robot.scene.plants["g1"].state
+    reader = robot.state_reader()
+    kernel, arrays, _ = controller.compiled_step(robot.scene.timestep_s)
+    chain, joints, mount, tool, offset = reader.inputs
+    dof = arm.dof
+    packed, torque, clipped = np.empty(reader.size), np.empty(dof), np.empty(dof)
+    targets = (target.position, target.orientation, target.velocity, target.acceleration)
+    arguments = (chain, joints, mount, tool, offset, packed, *targets, *arrays)
+    outputs = (torque, arm.torque_limits_nm, clipped)
+    client, body, indices, housing = arm.client, arm.body, arm.joints, geophone.body
+    unread, force_sensor = [0.0] * dof, reader.force
+    world, torque_control = pybullet.WORLD_FRAME, pybullet.TORQUE_CONTROL
+
+    def loop(steps: int) -> None:
+        for _ in range(steps):
+            force_sensor()
+            for i, joint in enumerate(pybullet.getJointStates(body, indices, client)):
+                joints[i] = joint[0]
+                joints[dof + i] = joint[1]
+            kernel(*arguments, *outputs)
+            position, orientation = pybullet.getBasePositionAndOrientation(housing, client)
+            linear, angular = pybullet.getBaseVelocity(housing, client)
+            if soil_reaction(position, orientation, linear, angular, plant.packed):
+                numbers = plant.report.tolist()
+                pybullet.applyExternalForce(
+                    housing, -1, numbers[FORCE : FORCE + 3], position, world, client
+                )
+                turn = numbers[TORQUE : TORQUE + 3]
+                pybullet.applyExternalTorque(housing, -1, turn, world, client)
+            sent = clipped.tolist()
+            pybullet.setJointMotorControlArray(
+                body, indices, torque_control, unread, unread, sent, unread, unread, client
             )
             pybullet.stepSimulation(client)
 
@@ -113,7 +163,9 @@ def main() -> None:
         # keeps every step's state and command: the loop allocates them; unobserved, it
         # reuses its arrays. The observer here does nothing.
         observed = "impedance_ff observed"
-        steppers = (*names, observed)
+        # The same PyBullet calls and impedance_ff's compiled kernels in one flat loop.
+        flat = "kernels, no layers"
+        steppers = (*names, observed, flat)
         totals = {clock: dict.fromkeys([*steppers, "floor", "bare"], 0.0) for clock in clocks}
 
         def timed(name: str, run, *arguments) -> None:
@@ -143,6 +195,9 @@ def main() -> None:
             controller = make_controller("impedance_ff", q0, law, float(start[2]), robot.gains)
             timed(observed, robot.motion.follow, controller, hold, duration, ignore)
             world.restore_state(saved)
+            controller = make_controller("impedance_ff", q0, law, float(start[2]), robot.gains)
+            timed(flat, _kernel_calls(robot, controller, target), per_round)
+            world.restore_state(saved)
             timed("floor", floor, per_round)
             world.restore_state(saved)
             timed("bare", bare_steps, per_round)
@@ -160,7 +215,9 @@ def main() -> None:
         print(f"{clock}: bare stepSimulation (arm + docked geophone): {bare * 1e6:8.1f} µs")
         for name in (*steppers, "floor"):
             step = measured[name] / steps
-            label = "the PyBullet calls alone" if name == "floor" else "control step incl. plant"
+            label = {"floor": "the PyBullet calls alone", flat: "impedance_ff's calls"}.get(
+                name, "control step incl. plant"
+            )
             line = f"{name:>13} {label:>24}: {step * 1e6:8.1f} µs = {step / bare:6.2f} × bare"
             if name != "floor":  # what the step adds to the calls it must make
                 over = (step - floor_step) * 1e6
