@@ -57,7 +57,6 @@ def register(commands: argparse._SubParsersAction) -> None:
     """Add the ``plan`` command."""
     plan = commands.add_parser(
         "plan",
-        help="plan a network's deployment from a layout (sites, route, templates)",
         description=(
             "Check the layout, place every receiver (moving an infeasible site within its "
             "distance tolerance), order the sites on the terrain's traversability graph and "
@@ -80,13 +79,12 @@ def register(commands: argparse._SubParsersAction) -> None:
 
     deploy = commands.add_parser(
         "deploy-network",
-        help="plan and deploy a whole seismic network on the simulated rover (the main job)",
         description=(
             "Plan the layout's deployment, run it on the PyBullet rover (the arm's dynamics "
             "simulated, the base moved along the planned route kinematically), verify every "
             "step by sensing, and write DIR/report.json, DIR/report.md, DIR/map.png and "
             "DIR/recording.rrd (open it with 'rerun DIR/recording.rrd'). With a survey in the "
-            "layout (and ObsPy), the sources then fire: the report adds the seismic "
+            "layout, the sources then fire: the report adds the seismic "
             f"self-survey and its shot table (also DIR/{SHOTS_CSV}: position, origin time UTC, "
             f"kind), and DIR/{RECORD_SECTION_FILE} shows the traces by offset with the picks "
             "and the fitted travel-time branches. Progress and the time left go to stderr. "
