@@ -3,6 +3,9 @@ process draws, and a worker that cannot start or dies leaves no figure undrawn."
 
 from __future__ import annotations
 
+import pickle
+import subprocess
+import sys
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -14,7 +17,7 @@ from action_templates.execution.map_input import MapInput
 from action_templates.execution.network import NetworkRun, stations_of
 from action_templates.execution.shot_gathers import Gather, GatherTrace, Shot
 from action_templates.network.layout import load_layout
-from action_templates.paths import WORLDS_DIR
+from action_templates.paths import PROJECT_ROOT, WORLDS_DIR
 from action_templates.planning.planner import plan_network
 from action_templates.survey.refraction import TwoLayer
 from action_templates.templates.registry import load_registry
@@ -79,3 +82,19 @@ def test_a_figure_the_worker_cannot_write_fails_here_as_it_would_have(jobs, tmp_
     worker.ask(job.name, job.arguments, job.path)
     with pytest.raises(type(here.value)):
         worker.finish()
+
+
+def test_a_worker_whose_input_is_cut_short_ends():
+    """A job cut short (its sender died mid-write) ends the worker, which waits no more."""
+    process = subprocess.Popen(
+        [sys.executable, "-m", "action_templates.execution.figure_worker"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        cwd=PROJECT_ROOT,
+    )
+    assert process.stdin is not None and process.stdout is not None
+    process.stdin.write(pickle.dumps(("x" * 1000,))[:20])
+    process.stdin.close()
+    assert process.stdout.read() == b""  # no answer, and the pipe closes: it ended
+    assert process.wait() == 0

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .ahead import TABLE, VECTOR, StepKernel
 from .chain import chain_terms_into
 from .state import RobotState, Vector, clip_torque, unpack
 
@@ -87,13 +86,6 @@ def joint_step(
     path_torque(state, start, delta, s, ds, dds, bandwidth[0], torque_out)
     clip_torque(torque_out, limits, clipped)
     return 0.0, 0.0
-
-
-#: The fused kernel and the argument types the loop passes it (a joint move's step).
-FUSED_KERNEL = StepKernel(
-    joint_step,
-    (TABLE, *(VECTOR,) * 5, *(numba.float64,) * 3, *(VECTOR,) * 6),
-)
 
 
 @numba.njit(cache=True, error_model="numpy")

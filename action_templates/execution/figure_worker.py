@@ -132,7 +132,9 @@ def _serve(jobs: IO[bytes], answers: IO[bytes]) -> None:
         try:
             while True:
                 asked.put(pickle.load(jobs))
-        except EOFError:
+        except (EOFError, OSError, pickle.UnpicklingError):
+            pass  # the input's end, or a job cut short (its sender died)
+        finally:  # whatever ended the input, draw no more: the worker ends
             asked.put(None)
 
     threading.Thread(target=read, daemon=True).start()
